@@ -1,0 +1,76 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+cmake_minimum_required(VERSION 3.18)
+project(SkinKit VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SKINKIT_BUILD_TESTS "Build and register the tests" ON)
+option(SKINKIT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(SKINKIT_BLENDER "blender" CACHE STRING "Blender executable the Blender tests run")
+set(SKINKIT_PYTHON "/usr/bin/python3" CACHE STRING "Python (with numpy, pytest) for the plain-Python tests")
+
+find_package(glm REQUIRED)
+
+# --- C++ core (static, private) -------------------------------------------
+add_library(skinkit_core STATIC
+  cpp/src/skeleton.cpp
+  cpp/src/influences.cpp
+  cpp/src/dual_quaternion.cpp
+  cpp/src/skinning.cpp
+  cpp/src/bound_skin.cpp)
+target_include_directories(skinkit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+target_link_libraries(skinkit_core PUBLIC glm::glm)
+target_compile_options(skinkit_core PRIVATE -Wall -Wextra -fvisibility=hidden)
+# Portable x86-64 baseline: no -march=native in what we ship.
+
+# --- C ABI (the shared library the add-on loads) ---------------------------
+add_library(skinkit SHARED cpp/capi/skinkit_c.cpp)
+target_include_directories(skinkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/capi)
+target_link_libraries(skinkit PRIVATE skinkit_core)
+target_compile_options(skinkit PRIVATE -Wall -Wextra -fvisibility=hidden)
+set_target_properties(skinkit PROPERTIES
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+# Blender ships its own runtime; link ours statically so the library loads
+# into any Blender on any x86-64 Linux without a matching libstdc++.
+target_link_options(skinkit PRIVATE -static-libstdc++ -static-libgcc -Wl,--no-undefined)
+
+# --- Add-on package: build/addons/skinkit and build/skinkit.zip -------------
+# build/addons is a Blender "scripts/addons" folder: tests run Blender with
+# BLENDER_USER_SCRIPTS=build, and plain Python imports skinkit from it.
+file(GLOB_RECURSE SKINKIT_ADDON_FILES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/addon/skinkit/*.py
+  ${CMAKE_CURRENT_SOURCE_DIR}/addon/skinkit/*.toml)
+set(SKINKIT_ADDON_DIR ${CMAKE_BINARY_DIR}/addons/skinkit)
+set(SKINKIT_ZIP ${CMAKE_BINARY_DIR}/skinkit.zip)
+add_custom_command(
+  OUTPUT ${SKINKIT_ZIP}
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/addon/skinkit
+    -DADDON_DIR=${SKINKIT_ADDON_DIR}
+    -DLIBRARY=$<TARGET_FILE:skinkit>
+    -DZIP=${SKINKIT_ZIP}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/stage_addon.cmake
+  DEPENDS skinkit ${SKINKIT_ADDON_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/stage_addon.cmake
+  COMMENT "Staging the add-on into ${SKINKIT_ADDON_DIR} and ${SKINKIT_ZIP}")
+add_custom_target(addon ALL DEPENDS ${SKINKIT_ZIP})
+
+# --- Tests and benchmarks ---------------------------------------------------
+if(SKINKIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SKINKIT_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(benchmarks)
+  else()
+    message(STATUS "Google Benchmark not found: benchmarks not built")
+  endif()
+endif()

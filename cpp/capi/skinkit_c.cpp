@@ -1,0 +1,157 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The C ABI over the C++ core: every entry point catches everything.
+#include "skinkit_c.h"
+
+#include <new>
+#include <string>
+#include <vector>
+
+#include <glm/matrix.hpp>
+
+#include "skinkit/bound_skin.hpp"
+#include "skinkit/error.hpp"
+#include "skinkit/skeleton.hpp"
+
+struct skinkit_skin {
+  explicit skinkit_skin(const skinkit::BindDesc& desc) : skin(desc) {}
+  skinkit::BoundSkin skin;
+};
+
+namespace {
+
+thread_local std::string g_last_error;
+
+int32_t fail(int32_t status, const char* message) {
+  try {
+    g_last_error = message;
+  } catch (...) {
+    // Out of memory while recording the message: keep the status only.
+  }
+  return status;
+}
+
+// Runs f, mapping every exception to a status code and a message.
+template <class F>
+int32_t guarded(F&& f) noexcept {
+  try {
+    f();
+    g_last_error.clear();
+    return SKINKIT_OK;
+  } catch (const skinkit::InvalidArgument& e) {
+    return fail(SKINKIT_ERROR_INVALID_ARGUMENT, e.what());
+  } catch (const std::bad_alloc&) {
+    return fail(SKINKIT_ERROR_OUT_OF_MEMORY, "out of memory");
+  } catch (const std::exception& e) {
+    return fail(SKINKIT_ERROR_INTERNAL, e.what());
+  } catch (...) {
+    return fail(SKINKIT_ERROR_INTERNAL, "unknown internal error");
+  }
+}
+
+void require(bool condition, const char* message) {
+  if (!condition) throw skinkit::InvalidArgument(message);
+}
+
+}  // namespace
+
+extern "C" {
+
+int32_t skinkit_abi_version(void) { return SKINKIT_ABI_VERSION; }
+
+const char* skinkit_last_error(void) { return g_last_error.c_str(); }
+
+int32_t skinkit_skin_create(int32_t num_vertices, const float* rest_positions,
+                            const float* rest_normals, int32_t num_bones,
+                            const double* bind_matrices, const int32_t* influence_offsets,
+                            const int32_t* influence_bones, const float* influence_weights,
+                            int32_t max_influences, skinkit_skin** out_skin) {
+  return guarded([&] {
+    require(out_skin != nullptr, "out_skin: null pointer");
+    *out_skin = nullptr;
+    require(num_vertices == 0 || influence_offsets != nullptr, "influence_offsets: null pointer");
+    skinkit::BindDesc desc;
+    desc.num_vertices = num_vertices;
+    desc.rest_positions = rest_positions;
+    desc.rest_normals = rest_normals;
+    desc.num_bones = num_bones;
+    desc.bind_matrices = bind_matrices;
+    desc.influences.num_vertices = num_vertices;
+    desc.influences.offsets = influence_offsets;
+    desc.influences.bones = influence_bones;
+    desc.influences.weights = influence_weights;
+    desc.max_influences = max_influences;
+    *out_skin = new skinkit_skin(desc);
+  });
+}
+
+void skinkit_skin_destroy(skinkit_skin* skin) { delete skin; }
+
+int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_vertices, int32_t* num_bones,
+                          int32_t* influences_per_vertex, int32_t* pruned_vertices,
+                          int32_t* rest_vertices) {
+  return guarded([&] {
+    require(skin != nullptr, "skin: null handle");
+    if (num_vertices) *num_vertices = skin->skin.num_vertices();
+    if (num_bones) *num_bones = skin->skin.num_bones();
+    if (influences_per_vertex) *influences_per_vertex = skin->skin.influences_per_vertex();
+    if (pruned_vertices) *pruned_vertices = skin->skin.pruned_vertices();
+    if (rest_vertices) *rest_vertices = skin->skin.rest_vertices();
+  });
+}
+
+int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
+                            const double* pose_matrices, const double* object_to_skeleton,
+                            const double* skeleton_to_object, uint32_t flags,
+                            float* out_positions, float* out_normals) {
+  return guarded([&] {
+    require(skin != nullptr, "skin: null handle");
+    require((flags & ~static_cast<uint32_t>(SKINKIT_OUTPUT_OFFSETS)) == 0, "flags: unknown bits");
+    skinkit::DeformDesc desc;
+    desc.method = static_cast<skinkit::Method>(method);
+    desc.num_bones = num_bones;
+    desc.pose_matrices = pose_matrices;
+    desc.object_to_skeleton = object_to_skeleton;
+    desc.skeleton_to_object = skeleton_to_object;
+    desc.output_offsets = (flags & SKINKIT_OUTPUT_OFFSETS) != 0;
+    desc.out_positions = out_positions;
+    desc.out_normals = out_normals;
+    skin->skin.deform(desc);
+  });
+}
+
+int32_t skinkit_local_to_model(int32_t num_bones, const int32_t* parents, const double* local,
+                               double* out_model) {
+  return guarded([&] {
+    require(num_bones >= 0, "parents: negative bone count");
+    if (num_bones == 0) return;
+    require(parents && local && out_model, "local_to_model: null pointer");
+    skinkit::validate_parents(parents, num_bones);
+    std::vector<int32_t> p(parents, parents + num_bones);
+    std::vector<glm::dmat4> l(num_bones), m(num_bones);
+    for (int32_t i = 0; i < num_bones; ++i) l[i] = skinkit::load_row_major(local + 16 * i);
+    skinkit::local_to_model(p, l.data(), m.data());
+    for (int32_t i = 0; i < num_bones; ++i) skinkit::store_row_major(m[i], out_model + 16 * i);
+  });
+}
+
+int32_t skinkit_skinning_matrices(int32_t num_bones, const double* pose_model,
+                                  const double* rest_model, double* out) {
+  return guarded([&] {
+    require(num_bones >= 0, "rest_matrices: negative bone count");
+    if (num_bones == 0) return;
+    require(pose_model && rest_model && out, "skinning_matrices: null pointer");
+    std::vector<glm::dmat4> pose(num_bones), inv(num_bones), s(num_bones);
+    for (int32_t i = 0; i < num_bones; ++i) {
+      pose[i] = skinkit::load_row_major(pose_model + 16 * i);
+      const glm::dmat4 rest = skinkit::load_row_major(rest_model + 16 * i);
+      if (!skinkit::is_finite(rest) || glm::determinant(rest) == 0.0)
+        throw skinkit::InvalidArgument("rest_matrices[" + std::to_string(i) +
+                                       "] is singular or not finite");
+      inv[i] = glm::inverse(rest);
+    }
+    skinkit::skinning_matrices(num_bones, pose.data(), inv.data(), s.data());
+    for (int32_t i = 0; i < num_bones; ++i) skinkit::store_row_major(s[i], out + 16 * i);
+  });
+}
+
+}  // extern "C"

@@ -1,0 +1,109 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later
+ * SkinKit C ABI: the only symbols the shared library exports.
+ *
+ * Rules every entry point follows:
+ *  - never throws, never aborts on bad input: it returns a status code, and
+ *    skinkit_last_error() gives a message for the calling thread;
+ *  - arrays are flat and C-contiguous; sizes are passed explicitly; matrices
+ *    are row-major 4x4 doubles acting on column vectors (p' = M p);
+ *  - outputs go into caller-owned buffers; bind-time data lives in opaque
+ *    handles created and destroyed explicitly.
+ */
+#ifndef SKINKIT_C_H
+#define SKINKIT_C_H
+
+#include <stdint.h>
+
+#if defined(_WIN32)
+#define SKINKIT_API __declspec(dllexport)
+#else
+#define SKINKIT_API __attribute__((visibility("default")))
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Bumped whenever a signature below changes; the Python gateway refuses a
+ * library whose version it does not know. */
+#define SKINKIT_ABI_VERSION 1
+
+enum skinkit_status {
+  SKINKIT_OK = 0,
+  SKINKIT_ERROR_INVALID_ARGUMENT = 1, /* caller's input; message says which argument */
+  SKINKIT_ERROR_OUT_OF_MEMORY = 2,
+  SKINKIT_ERROR_INTERNAL = 3
+};
+
+enum skinkit_method { SKINKIT_METHOD_LBS = 0, SKINKIT_METHOD_DQS = 1 };
+
+enum skinkit_deform_flags {
+  /* Write deformed - rest into out_positions instead of deformed positions. */
+  SKINKIT_OUTPUT_OFFSETS = 1u
+};
+
+typedef struct skinkit_skin skinkit_skin;
+
+SKINKIT_API int32_t skinkit_abi_version(void);
+
+/* Message of the last failed call on this thread ("" after a success). The
+ * pointer stays valid until the next SkinKit call on the same thread. */
+SKINKIT_API const char* skinkit_last_error(void);
+
+/* Binds a mesh to a skeleton.
+ * rest_positions: #V by 3 float, mesh object space (rest shape).
+ * rest_normals:   #V by 3 float or NULL (then out_normals is unavailable).
+ * bind_matrices:  #B row-major 4x4 double, each bone's rest matrix in
+ *                 skeleton (armature) space.
+ * influence_offsets: #V+1 int32 (CSR); influence_bones / influence_weights:
+ *                 offsets[V] entries each; weights finite and >= 0, any count
+ *                 per vertex; zero weights are dropped; weights are
+ *                 normalized per vertex; a vertex whose total is <= 1e-4
+ *                 stays at rest.
+ * max_influences: keep the K heaviest per vertex and renormalize; <= 0 keeps all.
+ * On success *out_skin owns a new handle (free with skinkit_skin_destroy). */
+SKINKIT_API int32_t skinkit_skin_create(int32_t num_vertices, const float* rest_positions,
+                                        const float* rest_normals, int32_t num_bones,
+                                        const double* bind_matrices,
+                                        const int32_t* influence_offsets,
+                                        const int32_t* influence_bones,
+                                        const float* influence_weights, int32_t max_influences,
+                                        skinkit_skin** out_skin);
+
+/* Frees a handle; NULL is ignored. */
+SKINKIT_API void skinkit_skin_destroy(skinkit_skin* skin);
+
+/* Sizes of a bound skin; any output pointer may be NULL. */
+SKINKIT_API int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_vertices,
+                                      int32_t* num_bones, int32_t* influences_per_vertex,
+                                      int32_t* pruned_vertices, int32_t* rest_vertices);
+
+/* Deforms one frame. Allocation-free.
+ * pose_matrices: #B row-major 4x4 double, posed bone matrices in skeleton space
+ *                (Blender: pose_bone.matrix).
+ * object_to_skeleton, skeleton_to_object: row-major 4x4 double or NULL for
+ *                identity (Blender: armature.matrix_world^-1 @ mesh.matrix_world
+ *                and its inverse).
+ * out_positions: #V by 3 float, mesh object space.
+ * out_normals:   #V by 3 float or NULL.
+ * Not thread-safe for concurrent calls on the same handle. */
+SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
+                                        const double* pose_matrices,
+                                        const double* object_to_skeleton,
+                                        const double* skeleton_to_object, uint32_t flags,
+                                        float* out_positions, float* out_normals);
+
+/* model[i] = model[parents[i]] * local[i]; parents[i] in [-1, i).
+ * local, out_model: #B row-major 4x4 double (may not alias). */
+SKINKIT_API int32_t skinkit_local_to_model(int32_t num_bones, const int32_t* parents,
+                                           const double* local, double* out_model);
+
+/* out[i] = pose_model[i] * inverse(rest_model[i]); all #B row-major 4x4 double. */
+SKINKIT_API int32_t skinkit_skinning_matrices(int32_t num_bones, const double* pose_model,
+                                              const double* rest_model, double* out);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SKINKIT_C_H */

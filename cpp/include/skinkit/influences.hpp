@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Sparse per-vertex bone influences, packed once at bind time into a fixed
+// number K of (bone, weight) slots per vertex so the per-frame loops run
+// without branches.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace skinkit {
+
+// Below this total weight a vertex is left at rest, as Blender's Armature
+// modifier does (armature_deform.c: `if (contrib > 0.0001f)`).
+constexpr float kMinTotalWeight = 1e-4f;
+
+// Influences of #V vertices in compressed sparse rows: the influences of
+// vertex v are entries offsets[v] .. offsets[v+1]-1 of bones/weights.
+// Any count per vertex, any order, duplicates allowed (they are summed).
+struct SparseInfluences {
+  int32_t num_vertices = 0;
+  const int32_t* offsets = nullptr;  // #V+1, offsets[0] == 0, non-decreasing
+  const int32_t* bones = nullptr;    // #nnz bone indices in [0, num_bones)
+  const float* weights = nullptr;    // #nnz weights, finite and >= 0
+};
+
+// K slots per vertex, heaviest first, weights summing to one.
+// A vertex whose total weight is <= kMinTotalWeight gets one slot of weight 1
+// on `rest_slot` (a bone index reserved by the caller for the identity
+// transform) and zeros elsewhere. Empty slots carry weight 0 on the vertex's
+// heaviest bone, so they change nothing in LBS and DQS alike.
+struct PackedInfluences {
+  int32_t num_vertices = 0;
+  int32_t per_vertex = 0;        // K >= 1
+  std::vector<int32_t> bones;    // #V by K
+  std::vector<float> weights;    // #V by K
+  int32_t pruned_vertices = 0;   // vertices that had more than K influences
+  int32_t rest_vertices = 0;     // vertices left at rest (no usable weight)
+};
+
+// Validates and packs. max_influences <= 0 keeps every influence (K = the
+// largest count of any vertex); otherwise the K largest are kept and
+// renormalized. Throws InvalidArgument naming `bone_indices`/`bone_weights`
+// for out-of-range bones, NaN, infinite or negative weights, bad offsets.
+PackedInfluences pack_influences(const SparseInfluences& in, int32_t num_bones,
+                                 int32_t max_influences, int32_t rest_slot);
+
+}  // namespace skinkit
