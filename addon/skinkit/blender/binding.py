@@ -1,0 +1,241 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Bind time: reading the mesh, its vertex groups and the armature into the
+arrays the native skin is built from, and editing the modifier stack.
+
+All of this runs once per bind (or once after loading a file, undoing, or
+leaving Edit/Weight Paint mode), never per frame.
+"""
+
+import hashlib
+
+import bpy
+import numpy as np
+
+from .. import core
+from . import compat
+
+NODE_GROUP = "SkinKit Deform"
+ATTRIBUTE = "skinkit_offset"
+MODIFIER = "SkinKit"
+
+
+class BindError(Exception):
+    """A problem the user can fix; the message says what and how."""
+
+
+# --- reading ---------------------------------------------------------------
+
+def rest_positions(mesh):
+    """(V,3) float32 rest positions, mesh object space (never modified)."""
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3)
+
+
+def topology_counts(mesh):
+    return (len(mesh.vertices), len(mesh.edges), len(mesh.loops), len(mesh.polygons))
+
+
+def topology_signature(mesh):
+    """Hash of the connectivity (not the positions): what must not change after binding."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(np.array(topology_counts(mesh), dtype=np.int64).tobytes())
+    for collection, prop, per_item in ((mesh.edges, "vertices", 2), (mesh.loops, "vertex_index", 1),
+                                       (mesh.polygons, "loop_start", 1)):
+        a = np.empty(len(collection) * per_item, dtype=np.int32)
+        collection.foreach_get(prop, a)
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def armature_modifier(obj):
+    """The Armature modifier SkinKit takes over: the first one with an armature."""
+    for mod in obj.modifiers:
+        if mod.type == 'ARMATURE' and mod.object is not None:
+            return mod
+    return None
+
+
+def deform_bone_names(obj, arm_obj):
+    """Deform bones that have a vertex group on obj, in the armature's bone order.
+    Groups matching no bone, and bones with Deform off, are ignored, as the
+    Armature modifier ignores them."""
+    groups = {g.name for g in obj.vertex_groups}
+    return [b.name for b in arm_obj.data.bones if b.use_deform and b.name in groups]
+
+
+def read_influences(obj, bone_names):
+    """CSR influences (offsets (V+1,), bones (nnz,), weights (nnz,)) from the
+    vertex groups named in bone_names; other groups are skipped."""
+    slot_of_group = {}
+    for slot, name in enumerate(bone_names):
+        group = obj.vertex_groups.get(name)
+        if group is None:
+            raise BindError("Vertex group '%s' is missing: its bone's group was renamed or "
+                            "deleted. Press Rebind." % name)
+        slot_of_group[group.index] = slot
+    mesh = obj.data
+    offsets = np.zeros(len(mesh.vertices) + 1, dtype=np.int32)
+    bones, weights = [], []
+    get = slot_of_group.get
+    for v in mesh.vertices:
+        for g in v.groups:
+            slot = get(g.group)
+            if slot is not None:
+                bones.append(slot)
+                weights.append(g.weight)
+        offsets[v.index + 1] = len(bones)
+    bones = np.asarray(bones, dtype=np.int32)
+    weights = np.asarray(weights, dtype=np.float32)
+    bad = np.flatnonzero(~np.isfinite(weights) | (weights < 0))
+    if bad.size:
+        entry = int(bad[0])
+        vertex = int(np.searchsorted(offsets, entry, side="right") - 1)
+        raise BindError("Vertex %d has an invalid weight (%r) in group '%s'; fix the weights "
+                        "and press Rebind" % (vertex, float(weights[entry]),
+                                              bone_names[bones[entry]]))
+    return offsets, bones, weights
+
+
+def bind_matrices(arm_obj, bone_names):
+    """(B,4,4) float64 rest matrices of the bones, armature space."""
+    bones = arm_obj.data.bones
+    out = np.empty((len(bone_names), 4, 4), dtype=np.float64)
+    for i, name in enumerate(bone_names):
+        out[i] = np.array(bones[name].matrix_local, dtype=np.float64)
+    return out
+
+
+def build_skin(obj, arm_obj, bone_names, max_influences):
+    """The native skin for obj's current rest shape and weights."""
+    offsets, bones, weights = read_influences(obj, bone_names)
+    try:
+        return core.Skin(rest_positions(obj.data), bind_matrices(arm_obj, bone_names), offsets,
+                         bones, weights, max_influences=max_influences)
+    except ValueError as e:
+        raise BindError("Cannot bind '%s': %s" % (obj.name, e)) from None
+
+
+# --- the modifier stack ----------------------------------------------------
+
+def deformer_node_group():
+    """The shared node group: Set Position offset by the point attribute that
+    SkinKit writes. A missing attribute reads as zero, so the mesh shows its
+    rest shape whenever SkinKit is not writing (an error, or no add-on)."""
+    group = bpy.data.node_groups.get(NODE_GROUP)
+    if group is not None and group.bl_idname == 'GeometryNodeTree':
+        return group
+    group = compat.new_geometry_group(NODE_GROUP)
+    nodes, links = group.nodes, group.links
+    group_in = nodes.new('NodeGroupInput')
+    group_out = nodes.new('NodeGroupOutput')
+    offset = nodes.new('GeometryNodeInputNamedAttribute')
+    offset.data_type = 'FLOAT_VECTOR'
+    offset.inputs["Name"].default_value = ATTRIBUTE
+    set_position = nodes.new('GeometryNodeSetPosition')
+    group_in.location = (-400, 0)
+    offset.location = (-400, -150)
+    set_position.location = (-100, 0)
+    group_out.location = (150, 0)
+    links.new(group_in.outputs[0], set_position.inputs["Geometry"])
+    links.new(compat.named_attribute_output(offset, 'FLOAT_VECTOR'), set_position.inputs["Offset"])
+    links.new(set_position.outputs[0], group_out.inputs[0])
+    return group
+
+
+def plan(obj, rebinding=False):
+    """Checks that obj can be bound and returns (armature modifier, bone names).
+    Raises BindError with what to fix; changes nothing."""
+    if obj is None or obj.type != 'MESH':
+        raise BindError("Select a mesh object to bind")
+    s = obj.skinkit
+    if s.bound and not rebinding:
+        raise BindError("'%s' is already bound; Unbind or Rebind it" % obj.name)
+    if obj.mode != 'OBJECT':
+        raise BindError("Bind in Object Mode")
+    mesh = obj.data
+    if len(mesh.vertices) == 0:
+        raise BindError("'%s' has no vertices to bind" % obj.name)
+    if mesh.users > 1:
+        raise BindError("Mesh '%s' is shared by %d users; make it single-user first "
+                        "(Object > Relations > Make Single User)" % (mesh.name, mesh.users))
+    mod = obj.modifiers.get(s.armature_modifier) if rebinding and s.armature_modifier else None
+    if mod is None or mod.type != 'ARMATURE' or mod.object is None:
+        mod = armature_modifier(obj)
+    if mod is None:
+        raise BindError("'%s' has no Armature modifier with an armature; add one first"
+                        % obj.name)
+    if mod.use_bone_envelopes:
+        raise BindError("Armature modifier '%s' uses Bone Envelopes, which SkinKit does not "
+                        "support; turn them off" % mod.name)
+    if not mod.use_vertex_groups:
+        raise BindError("Armature modifier '%s' has Vertex Groups off; SkinKit binds with "
+                        "vertex groups" % mod.name)
+    if mod.vertex_group:
+        raise BindError("Armature modifier '%s' uses a vertex group mask ('%s'), which SkinKit "
+                        "does not support yet; clear it" % (mod.name, mod.vertex_group))
+    if mod.use_multi_modifier:
+        raise BindError("Armature modifier '%s' has Multi Modifier on, which SkinKit does not "
+                        "support" % mod.name)
+    names = deform_bone_names(obj, mod.object)
+    if not names:
+        raise BindError("No vertex group of '%s' matches a deform bone of '%s'"
+                        % (obj.name, mod.object.name))
+    build_skin(obj, mod.object, names, s.max_influences).close()  # weights, matrices
+    return mod, names
+
+
+def bind(obj):
+    """Binds obj to the armature of its Armature modifier: disables (does not
+    delete) that modifier and adds SkinKit's deformer after it. Raises
+    BindError, having changed nothing. Returns the bound bone names."""
+    mod, names = plan(obj)
+    s = obj.skinkit
+    mesh = obj.data
+    s.armature = mod.object
+    s.bones.clear()
+    for name in names:
+        s.bones.add().name = name
+    s.armature_modifier = mod.name
+    s.saved_show_viewport = mod.show_viewport
+    s.saved_show_render = mod.show_render
+    s.vertex_count = len(mesh.vertices)
+    s.topology = topology_signature(mesh)
+    s.method = 'DQS' if mod.use_deform_preserve_volume else 'LBS'
+
+    deformer = obj.modifiers.new(MODIFIER, 'NODES')
+    deformer.node_group = deformer_node_group()
+    deformer.show_in_editmode = mod.show_in_editmode
+    deformer.show_on_cage = mod.show_on_cage
+    s.deformer_modifier = deformer.name
+    compat.move_modifier(obj, deformer.name, obj.modifiers.find(mod.name) + 1)
+    mod.show_viewport = False
+    mod.show_render = False
+    compat.float_vector_attribute(mesh, ATTRIBUTE)
+    s.bound = True
+    return names
+
+
+def unbind(obj):
+    """Restores what bind changed: the Armature modifier's state, no SkinKit
+    modifier, no SkinKit attribute. Safe on a half-broken binding."""
+    s = obj.skinkit
+    deformer = obj.modifiers.get(s.deformer_modifier) if s.deformer_modifier else None
+    if deformer is not None and deformer.type == 'NODES':
+        obj.modifiers.remove(deformer)
+    mod = obj.modifiers.get(s.armature_modifier) if s.armature_modifier else None
+    if mod is not None and mod.type == 'ARMATURE':
+        mod.show_viewport = s.saved_show_viewport
+        mod.show_render = s.saved_show_render
+    if obj.type == 'MESH':
+        compat.remove_attribute(obj.data, ATTRIBUTE)
+    group = bpy.data.node_groups.get(NODE_GROUP)
+    if group is not None and group.users == 0:
+        bpy.data.node_groups.remove(group)
+    s.bones.clear()
+    s.armature = None
+    s.armature_modifier = ""
+    s.deformer_modifier = ""
+    s.vertex_count = 0
+    s.topology = ""
+    s.bound = False

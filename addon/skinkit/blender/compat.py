@@ -1,0 +1,72 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Every difference between Blender versions that SkinKit meets, in one place.
+
+Supported: Blender 3.4 (Debian's) up to 4.x/5.x (the official releases).
+"""
+
+import bpy
+
+VERSION = bpy.app.version
+
+
+def new_geometry_group(name):
+    """A Geometry Nodes group with one Geometry input and one Geometry output."""
+    group = bpy.data.node_groups.new(name, 'GeometryNodeTree')
+    if hasattr(group, "interface"):  # 4.0+
+        group.interface.new_socket("Geometry", in_out='INPUT', socket_type='NodeSocketGeometry')
+        group.interface.new_socket("Geometry", in_out='OUTPUT', socket_type='NodeSocketGeometry')
+    else:  # 3.x
+        group.inputs.new('NodeSocketGeometry', "Geometry")
+        group.outputs.new('NodeSocketGeometry', "Geometry")
+    return group
+
+
+def named_attribute_output(node, data_type):
+    """The output socket of a Named Attribute node for data_type."""
+    socket_type = {'FLOAT_VECTOR': 'VECTOR', 'FLOAT': 'VALUE', 'BOOLEAN': 'BOOLEAN'}[data_type]
+    for socket in node.outputs:
+        if socket.type == socket_type and socket.enabled:
+            return socket
+    for socket in node.outputs:  # 3.x keeps every type's socket; pick by type
+        if socket.type == socket_type:
+            return socket
+    raise RuntimeError("Named Attribute node has no %s output" % socket_type)
+
+
+def move_modifier(obj, name, index):
+    """Moves modifier `name` of obj to stack position `index`."""
+    modifiers = obj.modifiers
+    current = modifiers.find(name)
+    if current < 0 or current == index:
+        return
+    if hasattr(modifiers, "move"):  # 3.5+
+        modifiers.move(current, index)
+        return
+    with_override(obj, lambda: bpy.ops.object.modifier_move_to_index(modifier=name, index=index))
+
+
+def with_override(obj, fn):
+    """Runs an operator callable with obj as the context object."""
+    override = {"object": obj, "active_object": obj}
+    if hasattr(bpy.context, "temp_override"):  # 3.2+
+        with bpy.context.temp_override(**override):
+            return fn()
+    return fn(override)  # pragma: no cover (pre-3.2)
+
+
+def float_vector_attribute(mesh, name):
+    """The point-domain FLOAT_VECTOR attribute `name` of mesh, created if missing
+    (replaced if it exists with another type or domain)."""
+    attr = mesh.attributes.get(name)
+    if attr is not None and (attr.data_type != 'FLOAT_VECTOR' or attr.domain != 'POINT'):
+        mesh.attributes.remove(attr)
+        attr = None
+    if attr is None:
+        attr = mesh.attributes.new(name, 'FLOAT_VECTOR', 'POINT')
+    return attr
+
+
+def remove_attribute(mesh, name):
+    attr = mesh.attributes.get(name)
+    if attr is not None:
+        mesh.attributes.remove(attr)

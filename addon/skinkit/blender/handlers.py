@@ -1,0 +1,68 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Application handlers: when the live deformer runs.
+
+- frame_change_post: scrubbing, playback, frame_set in scripts and bakes;
+- depsgraph_update_post: posing bones, moving the armature or the mesh,
+  changing settings; SkinKit's own attribute write also lands here, and is
+  skipped because the pose it was computed from has not changed;
+- load_post, undo_post, redo_post: forget caches (they hold nothing that is
+  not rebuilt from the file) and deform the bound objects once.
+"""
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import runtime
+
+_busy = False
+
+
+def _run(scene, depsgraph):
+    global _busy
+    if _busy:
+        return  # never re-enter (an update triggered by our own update)
+    _busy = True
+    try:
+        runtime.update_scene(scene, depsgraph)
+    finally:
+        _busy = False
+
+
+@persistent
+def on_frame_change(scene, depsgraph=None):
+    _run(scene, depsgraph or bpy.context.evaluated_depsgraph_get())
+
+
+@persistent
+def on_depsgraph_update(scene, depsgraph=None):
+    _run(scene, depsgraph or bpy.context.evaluated_depsgraph_get())
+
+
+@persistent
+def on_file_or_undo(*_args):
+    runtime.clear()
+    scene = bpy.context.scene
+    if scene is not None:
+        _run(scene, bpy.context.evaluated_depsgraph_get())
+
+
+_HANDLERS = (
+    (bpy.app.handlers.frame_change_post, on_frame_change),
+    (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update),
+    (bpy.app.handlers.load_post, on_file_or_undo),
+    (bpy.app.handlers.undo_post, on_file_or_undo),
+    (bpy.app.handlers.redo_post, on_file_or_undo),
+)
+
+
+def register():
+    for handlers, fn in _HANDLERS:
+        if fn not in handlers:
+            handlers.append(fn)
+
+
+def unregister():
+    for handlers, fn in _HANDLERS:
+        while fn in handlers:
+            handlers.remove(fn)
+    runtime.clear()

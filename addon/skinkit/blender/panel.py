@@ -1,0 +1,67 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The SkinKit panel in the Properties editor's Modifier tab."""
+
+import bpy
+
+from . import runtime
+
+
+class SKINKIT_PT_skinning(bpy.types.Panel):
+    bl_label = "SkinKit"
+    bl_idname = "SKINKIT_PT_skinning"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "modifier"
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH'
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.object
+        s = obj.skinkit
+        if not s.bound:
+            layout.prop(s, "max_influences")
+            layout.operator("skinkit.bind", icon='ARMATURE_DATA')
+            return
+        layout.prop(s, "method", expand=True)
+        col = layout.column(align=True)
+        col.label(text="Armature: %s" % (s.armature.name if s.armature else "(missing)"),
+                  icon='ARMATURE_DATA')
+        col.label(text="%d bones, %d vertices" % (len(s.bones), s.vertex_count))
+        message = runtime.status(obj)
+        if message:
+            box = layout.box()
+            for i, line in enumerate(_wrap(message, 48)):
+                box.label(text=line, icon='ERROR' if i == 0 else 'BLANK1')
+        row = layout.row(align=True)
+        row.operator("skinkit.rebind", icon='FILE_REFRESH')
+        row.operator("skinkit.unbind", icon='X')
+
+
+def _wrap(text, width):
+    words, lines, line = text.split(), [], ""
+    for word in words:
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = (line + " " + word).strip()
+    if line:
+        lines.append(line)
+    return lines
+
+
+CLASSES = (SKINKIT_PT_skinning,)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,202 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The live deformer: per bound object, a cache built once (native skin,
+bone lookup, buffers) and an update that gathers the pose, deforms natively
+and writes the offsets SkinKit's Geometry Nodes modifier applies.
+
+Nothing here is saved: after loading a file or undoing, caches are rebuilt
+from Object.skinkit and the mesh. Errors never raise out of an update: the
+mesh is put back at rest and the message is kept for the panel.
+"""
+
+import sys
+
+import bpy
+import numpy as np
+
+from . import binding, compat
+from .binding import BindError
+
+
+class _Cache:
+    """Bind-time data of one object; valid while its mesh, mode and binding stay."""
+
+    def __init__(self, obj):
+        s = obj.skinkit
+        self.mode = obj.mode
+        self.mesh = obj.data
+        self.failure = None
+        self.skin = None
+        self.last_state = None
+        mesh = obj.data
+        self.counts = binding.topology_counts(mesh)
+        if len(mesh.vertices) != s.vertex_count or binding.topology_signature(mesh) != s.topology:
+            self.failure = ("The mesh topology of '%s' changed after binding (bound to %d "
+                            "vertices, it has %d now). Press Rebind to bind the new mesh, or "
+                            "undo the edit." % (obj.name, s.vertex_count, len(mesh.vertices)))
+            return
+        arm_obj = s.armature
+        if arm_obj is None:
+            self.failure = "The armature of '%s' is missing; Unbind, or Rebind to another armature" % obj.name
+            return
+        self.bone_names = [b.name for b in s.bones]
+        try:
+            self.skin = binding.build_skin(obj, arm_obj, self.bone_names, s.max_influences)
+        except BindError as e:
+            self.failure = str(e)
+            return
+        self.out = np.empty((self.skin.num_vertices, 3), dtype=np.float32)
+        self.pose_index = None  # built on first update from the armature's pose bones
+
+    def close(self):
+        if self.skin is not None:
+            self.skin.close()
+            self.skin = None
+
+
+_caches = {}    # object name -> _Cache
+_messages = {}  # object name -> last error text (absent when fine)
+
+
+def status(obj):
+    """The current error message for obj, or '' when it deforms fine."""
+    return _messages.get(obj.name, "")
+
+
+def clear():
+    """Forgets every cache (after load, undo, unregister)."""
+    for cache in _caches.values():
+        cache.close()
+    _caches.clear()
+    _messages.clear()
+
+
+def forget(obj):
+    cache = _caches.pop(obj.name, None)
+    if cache is not None:
+        cache.close()
+    _messages.pop(obj.name, None)
+
+
+def _report(obj, message):
+    if _messages.get(obj.name) != message:
+        print("SkinKit: %s" % message, file=sys.stderr)
+    _messages[obj.name] = message
+
+
+def _to_rest(obj, cache):
+    compat.remove_attribute(obj.data, binding.ATTRIBUTE)
+    obj.data.update_tag()
+    if cache is not None:
+        cache.last_state = None
+
+
+def _pose_lookup(cache, arm_obj):
+    """Indices of the bound bones in arm_obj.pose.bones; raises BindError if one is gone."""
+    pose_bones = arm_obj.pose.bones
+    index = {pb.name: i for i, pb in enumerate(pose_bones)}
+    missing = [n for n in cache.bone_names if n not in index]
+    if missing:
+        raise BindError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
+                        "Rebind to bind the current bones, or undo." % (missing[0], arm_obj.name))
+    cache.pose_index = np.array([index[n] for n in cache.bone_names], dtype=np.intp)
+    cache.pose_count = len(pose_bones)
+    cache.pose_buffer = np.empty(len(pose_bones) * 16, dtype=np.float32)
+
+
+def _bones_unchanged(cache, arm_obj):
+    pose_bones = arm_obj.pose.bones
+    if len(pose_bones) != cache.pose_count:
+        return False
+    for i, name in zip(cache.pose_index, cache.bone_names):
+        if pose_bones[int(i)].name != name:
+            return False
+    return True
+
+
+def update_object(obj, depsgraph, scene=None):
+    """Deforms obj for the current pose if anything it depends on changed."""
+    s = obj.skinkit
+    if not s.bound or obj.type != 'MESH':
+        return
+    cache = _caches.get(obj.name)
+    if obj.mode == 'EDIT':
+        if cache is not None:
+            cache.mode = 'EDIT'  # rebuilt (rest shape, weights, topology check) on leaving
+        return
+    if cache is not None and (cache.mode != obj.mode or cache.mesh != obj.data):
+        forget(obj)
+        cache = None
+    if cache is None:
+        cache = _caches[obj.name] = _Cache(obj)
+    if cache.failure:
+        _report(obj, cache.failure)
+        if obj.data.attributes.get(binding.ATTRIBUTE) is not None:
+            _to_rest(obj, cache)
+        return
+    try:
+        _deform(obj, cache, depsgraph, scene or bpy.context.scene)
+    except BindError as e:
+        _report(obj, str(e))
+        _to_rest(obj, cache)
+    except ValueError as e:  # the native library refused this frame's input
+        _report(obj, "Cannot deform '%s': %s" % (obj.name, e))
+        _to_rest(obj, cache)
+
+
+def _deform(obj, cache, depsgraph, scene):
+    s = obj.skinkit
+    mesh = obj.data
+    if binding.topology_counts(mesh) != cache.counts:
+        raise BindError("The mesh topology of '%s' changed after binding (bound to %d vertices, "
+                        "it has %d now). Press Rebind, or undo the edit."
+                        % (obj.name, cache.counts[0], len(mesh.vertices)))
+    arm_obj = s.armature
+    if arm_obj is None or scene.objects.get(arm_obj.name) != arm_obj:
+        raise BindError("The armature of '%s' is missing from the scene (deleted?). Restore it, "
+                        "or Unbind." % obj.name)
+    if cache.pose_index is None or not _bones_unchanged(cache, arm_obj):
+        _pose_lookup(cache, arm_obj)
+
+    arm_eval = arm_obj.evaluated_get(depsgraph)
+    obj_eval = obj.evaluated_get(depsgraph)
+    arm_eval.pose.bones.foreach_get("matrix", cache.pose_buffer)
+    # foreach_get yields column-major matrices: transpose to row-major.
+    pose = cache.pose_buffer.reshape(-1, 4, 4).transpose(0, 2, 1)[cache.pose_index]
+    object_to_armature = (np.array(arm_eval.matrix_world.inverted_safe(), dtype=np.float64)
+                          @ np.array(obj_eval.matrix_world, dtype=np.float64))
+    state = (s.method, pose.tobytes(), object_to_armature.tobytes())
+    attr = mesh.attributes.get(binding.ATTRIBUTE)
+    if state == cache.last_state and attr is not None:
+        return
+    try:
+        armature_to_object = np.linalg.inv(object_to_armature)
+    except np.linalg.LinAlgError:
+        raise BindError("'%s' or its armature has a zero scale" % obj.name) from None
+    cache.skin.deform(s.method, pose, object_to_armature, armature_to_object, offsets=True,
+                      out=cache.out)
+    if attr is None:
+        attr = compat.float_vector_attribute(mesh, binding.ATTRIBUTE)
+    attr.data.foreach_set("vector", cache.out.reshape(-1))
+    mesh.update_tag()
+    cache.last_state = state
+    _messages.pop(obj.name, None)
+
+
+# --- which objects ----------------------------------------------------------
+
+def bound_objects(scene):
+    return [o for o in scene.objects if o.type == 'MESH' and o.skinkit.bound]
+
+
+def update_scene(scene, depsgraph):
+    for obj in bound_objects(scene):
+        update_object(obj, depsgraph, scene)
+
+
+def request_update(obj):
+    """Deforms obj now (after a setting changed or an operator ran)."""
+    context = bpy.context
+    scene = getattr(context, "scene", None)
+    if scene is None:
+        return
+    update_object(obj, context.evaluated_depsgraph_get(), scene)

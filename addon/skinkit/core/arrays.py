@@ -1,0 +1,57 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Argument checking and packing for the native boundary: every array that
+crosses it is C-contiguous with the exact dtype the C ABI declares."""
+
+import numpy as np
+
+_FLOATS = (np.float32, np.float64)
+
+
+def _shape_text(shape):
+    return "(" + ",".join("*" if s is None else str(s) for s in shape) + ")"
+
+
+def _checked(array, name, shape, kinds):
+    if array is None:
+        raise ValueError("%s: expected an array, got None" % name)
+    a = np.asarray(array)
+    if a.dtype.kind not in kinds:
+        raise ValueError("%s: expected a %s array, got dtype %s" % (
+            name, "float" if kinds == "f" else "integer", a.dtype))
+    if shape is not None:
+        if a.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, a.shape)):
+            raise ValueError("%s: expected shape %s, got %s" % (name, _shape_text(shape), a.shape))
+    return a
+
+
+def as_float32(array, name, shape=None):
+    a = _checked(array, name, shape, "f")
+    if a.dtype.type not in _FLOATS:
+        raise ValueError("%s: expected float32 or float64, got %s" % (name, a.dtype))
+    return np.ascontiguousarray(a, dtype=np.float32)
+
+
+def as_float64(array, name, shape=None):
+    a = _checked(array, name, shape, "f")
+    if a.dtype.type not in _FLOATS:
+        raise ValueError("%s: expected float32 or float64, got %s" % (name, a.dtype))
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def as_int32(array, name, shape=None):
+    a = _checked(array, name, shape, "iu")
+    if a.size and (a.min() < np.iinfo(np.int32).min or a.max() > np.iinfo(np.int32).max):
+        raise ValueError("%s: values do not fit in int32" % name)
+    return np.ascontiguousarray(a, dtype=np.int32)
+
+
+def as_matrices(array, name, count=None):
+    """(B,4,4) float64, C-contiguous."""
+    return as_float64(array, name, (count, 4, 4))
+
+
+def as_matrix(array, name):
+    """One (4,4) float64 matrix or None."""
+    if array is None:
+        return None
+    return as_float64(array, name, (4, 4))

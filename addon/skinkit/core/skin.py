@@ -1,0 +1,128 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Skin: a mesh bound to a skeleton (the native bind-time handle), deformed
+per frame without allocating in the native library."""
+
+import ctypes
+
+import numpy as np
+
+from .. import native
+from .arrays import as_float32, as_int32, as_matrices, as_matrix
+
+METHODS = {"LBS": native.METHOD_LBS, "DQS": native.METHOD_DQS}
+
+
+def method_code(method):
+    try:
+        return METHODS[method]
+    except KeyError:
+        raise ValueError("method: expected one of %s, got %r" % (sorted(METHODS), method)) from None
+
+
+class Skin:
+    """A bound skin. Create with Skin(...) or Skin.from_dense(...); release
+    with close() or a with-block (also released when garbage collected).
+
+    rest_positions: (V,3) mesh object space. bind_matrices: (B,4,4) bone rest
+    matrices in skeleton (armature) space. Influences in CSR form:
+    influence_offsets (V+1,), influence_bones and influence_weights (nnz,).
+    max_influences: keep the K heaviest per vertex (0 keeps all).
+    """
+
+    def __init__(self, rest_positions, bind_matrices, influence_offsets, influence_bones,
+                 influence_weights, rest_normals=None, max_influences=0):
+        self._handle = None
+        positions = as_float32(rest_positions, "rest_positions", (None, 3))
+        v = positions.shape[0]
+        normals = None if rest_normals is None else as_float32(rest_normals, "rest_normals", (v, 3))
+        bind = as_matrices(bind_matrices, "bind_matrices")
+        offsets = as_int32(influence_offsets, "influence_offsets", (v + 1,))
+        nnz = int(offsets[-1]) if v else 0
+        if v and (offsets[0] != 0 or np.any(np.diff(offsets) < 0)):
+            raise ValueError("influence_offsets: must start at 0 and never decrease")
+        bones = as_int32(influence_bones, "bone_indices", (None,))
+        weights = as_float32(influence_weights, "bone_weights", (bones.shape[0],))
+        if bones.shape[0] < nnz:
+            raise ValueError("bone_indices: influence_offsets needs %d entries, got %d"
+                             % (nnz, bones.shape[0]))
+        handle = ctypes.c_void_p()
+        native.check(native.lib().skinkit_skin_create(
+            v, native.f32(positions), native.f32(normals), bind.shape[0], native.f64(bind),
+            native.i32(offsets), native.i32(bones), native.f32(weights), int(max_influences),
+            ctypes.byref(handle)))
+        self._handle = handle
+        self._lib = native.lib()
+        self.num_vertices = v
+        self.num_bones = bind.shape[0]
+        self.has_normals = normals is not None
+        info = [ctypes.c_int32() for _ in range(3)]
+        native.check(self._lib.skinkit_skin_info(
+            handle, None, None, *(ctypes.byref(i) for i in info)))
+        self.influences_per_vertex, self.pruned_vertices, self.rest_vertices = (
+            i.value for i in info)
+
+    @classmethod
+    def from_dense(cls, rest_positions, bind_matrices, bone_indices, bone_weights,
+                   rest_normals=None, max_influences=0):
+        """Binds (V,K) bone_indices and bone_weights (zero weights are padding)."""
+        positions = as_float32(rest_positions, "rest_positions", (None, 3))
+        v = positions.shape[0]
+        indices = as_int32(bone_indices, "bone_indices", (v, None))
+        weights = as_float32(bone_weights, "bone_weights", (v, indices.shape[1]))
+        k = indices.shape[1]
+        offsets = np.arange(0, (v + 1) * k, k, dtype=np.int32)
+        return cls(positions, bind_matrices, offsets, indices.reshape(-1), weights.reshape(-1),
+                   rest_normals=rest_normals, max_influences=max_influences)
+
+    def deform(self, method, pose_matrices, object_to_skeleton=None, skeleton_to_object=None,
+               normals=False, offsets=False, out=None, out_normals=None):
+        """Deforms one frame.
+
+        pose_matrices: (B,4,4) posed bone matrices in skeleton space.
+        object_to_skeleton / skeleton_to_object: (4,4) or None (identity); for
+        Blender, armature.matrix_world^-1 @ mesh.matrix_world and its inverse.
+        offsets=True returns deformed - rest. out / out_normals: optional
+        preallocated (V,3) float32 C-contiguous arrays to fill.
+        Returns positions, or (positions, normals) when normals=True.
+        """
+        if self._handle is None:
+            raise ValueError("skin: already closed")
+        code = method_code(method)
+        pose = as_matrices(pose_matrices, "pose_matrices", self.num_bones)
+        pre = as_matrix(object_to_skeleton, "object_to_skeleton")
+        post = as_matrix(skeleton_to_object, "skeleton_to_object")
+        out = self._output(out, "out")
+        n_out = None
+        if normals:
+            if not self.has_normals:
+                raise ValueError("normals: this skin was bound without rest_normals")
+            n_out = self._output(out_normals, "out_normals")
+        flags = native.OUTPUT_OFFSETS if offsets else 0
+        native.check(self._lib.skinkit_skin_deform(
+            self._handle, code, self.num_bones, native.f64(pose), native.f64(pre),
+            native.f64(post), flags, native.f32(out), native.f32(n_out)))
+        return (out, n_out) if normals else out
+
+    def _output(self, array, name):
+        if array is None:
+            return np.empty((self.num_vertices, 3), dtype=np.float32)
+        if (not isinstance(array, np.ndarray) or array.dtype != np.float32
+                or array.shape != (self.num_vertices, 3) or not array.flags.c_contiguous
+                or not array.flags.writeable):
+            raise ValueError("%s: expected a writeable C-contiguous float32 array of shape (%d,3)"
+                             % (name, self.num_vertices))
+        return array
+
+    def close(self):
+        if self._handle is not None:
+            self._lib.skinkit_skin_destroy(self._handle)
+            self._handle = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        self.close()

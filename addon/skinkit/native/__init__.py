@@ -1,0 +1,111 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The one gateway to the native library: loads it once, declares every
+signature, and turns status codes into Python exceptions.
+
+No bpy here. The library is looked for beside this file (where the build
+puts it) unless SKINKIT_LIBRARY names another path.
+"""
+
+import ctypes
+import os
+import sys
+
+ABI_VERSION = 1
+
+OK = 0
+ERROR_INVALID_ARGUMENT = 1
+ERROR_OUT_OF_MEMORY = 2
+ERROR_INTERNAL = 3
+
+METHOD_LBS = 0
+METHOD_DQS = 1
+
+OUTPUT_OFFSETS = 1
+
+
+class SkinKitError(RuntimeError):
+    """The native library failed for a reason other than bad input."""
+
+
+_c_int32 = ctypes.c_int32
+_p_float = ctypes.POINTER(ctypes.c_float)
+_p_double = ctypes.POINTER(ctypes.c_double)
+_p_int32 = ctypes.POINTER(ctypes.c_int32)
+_p_skin = ctypes.c_void_p
+
+_SIGNATURES = {
+    "skinkit_abi_version": (_c_int32, []),
+    "skinkit_last_error": (ctypes.c_char_p, []),
+    "skinkit_skin_create": (_c_int32, [
+        _c_int32, _p_float, _p_float, _c_int32, _p_double,
+        _p_int32, _p_int32, _p_float, _c_int32, ctypes.POINTER(_p_skin)]),
+    "skinkit_skin_destroy": (None, [_p_skin]),
+    "skinkit_skin_info": (_c_int32, [
+        _p_skin, _p_int32, _p_int32, _p_int32, _p_int32, _p_int32]),
+    "skinkit_skin_deform": (_c_int32, [
+        _p_skin, _c_int32, _c_int32, _p_double, _p_double, _p_double,
+        ctypes.c_uint32, _p_float, _p_float]),
+    "skinkit_local_to_model": (_c_int32, [_c_int32, _p_int32, _p_double, _p_double]),
+    "skinkit_skinning_matrices": (_c_int32, [_c_int32, _p_double, _p_double, _p_double]),
+}
+
+
+def library_path():
+    override = os.environ.get("SKINKIT_LIBRARY")
+    if override:
+        return override
+    here = os.path.dirname(os.path.abspath(__file__))
+    name = {"win32": "skinkit.dll", "darwin": "libskinkit.dylib"}.get(sys.platform, "libskinkit.so")
+    return os.path.join(here, name)
+
+
+_lib = None
+
+
+def lib():
+    """The loaded library with checked signatures (loaded on first use)."""
+    global _lib
+    if _lib is None:
+        path = library_path()
+        if not os.path.exists(path):
+            raise SkinKitError(
+                "SkinKit's native library is missing (%s); build the add-on with CMake "
+                "or install the packaged skinkit.zip" % path)
+        loaded = ctypes.CDLL(path)
+        for name, (restype, argtypes) in _SIGNATURES.items():
+            fn = getattr(loaded, name)
+            fn.restype = restype
+            fn.argtypes = argtypes
+        version = loaded.skinkit_abi_version()
+        if version != ABI_VERSION:
+            raise SkinKitError(
+                "SkinKit's native library %s has ABI version %d, this add-on expects %d"
+                % (path, version, ABI_VERSION))
+        _lib = loaded
+    return _lib
+
+
+def check(status):
+    """Raises for a non-zero status, with the library's message."""
+    if status == OK:
+        return
+    message = lib().skinkit_last_error().decode("utf-8", "replace")
+    if status == ERROR_INVALID_ARGUMENT:
+        raise ValueError(message)
+    if status == ERROR_OUT_OF_MEMORY:
+        raise MemoryError(message)
+    raise SkinKitError(message or "SkinKit internal error")
+
+
+def _pointer(ctype):
+    def convert(array):
+        """A ctypes pointer to a C-contiguous numpy array (None stays None)."""
+        if array is None:
+            return None
+        return array.ctypes.data_as(ctypes.POINTER(ctype))
+    return convert
+
+
+f32 = _pointer(ctypes.c_float)
+f64 = _pointer(ctypes.c_double)
+i32 = _pointer(ctypes.c_int32)

@@ -1,0 +1,92 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Shared by the Blender test scripts: fixtures, evaluated positions, the
+Armature modifier as ground truth, and a tiny runner that exits non-zero on
+any failure (Blender's --python-exit-code turns an exception into exit 1)."""
+
+import os
+import sys
+import tempfile
+import traceback
+
+import bpy
+import numpy as np
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+FIXTURES = os.path.join(ROOT, "blend_fixtures")
+
+
+def fixture_path(name):
+    return os.path.join(FIXTURES, name + ".blend")
+
+
+def open_fixture(name):
+    bpy.ops.wm.open_mainfile(filepath=fixture_path(name))
+
+
+def temp_blend(name):
+    return os.path.join(tempfile.mkdtemp(prefix="skinkit_test_"), name + ".blend")
+
+
+def evaluated_positions(obj):
+    """(V,3) float64 positions of obj after its modifier stack, object space."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    mesh = obj.evaluated_get(depsgraph).data
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3).astype(np.float64)
+
+
+def rest_positions(obj):
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    obj.data.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3).astype(np.float64)
+
+
+def bbox_diagonal(positions):
+    return float(np.linalg.norm(positions.max(0) - positions.min(0)))
+
+
+def frames(scene):
+    return range(scene.frame_start, scene.frame_end + 1)
+
+
+def armature_modifier_truth(obj, preserve_volume, frame_list):
+    """Blender's own Armature modifier result per frame (obj must be unbound)."""
+    mod = next(m for m in obj.modifiers if m.type == 'ARMATURE')
+    saved = mod.use_deform_preserve_volume
+    mod.use_deform_preserve_volume = preserve_volume
+    out = {}
+    for f in frame_list:
+        bpy.context.scene.frame_set(f)
+        out[f] = evaluated_positions(obj)
+    mod.use_deform_preserve_volume = saved
+    return out
+
+
+def bind(obj):
+    """Runs skinkit.bind on obj as the active object; returns the operator result."""
+    bpy.context.view_layer.objects.active = obj
+    return bpy.ops.skinkit.bind()
+
+
+def mesh_objects_with_armature():
+    return [o for o in bpy.data.objects
+            if o.type == 'MESH' and any(m.type == 'ARMATURE' for m in o.modifiers)]
+
+
+def run(namespace):
+    """Runs every test_* function of the calling module; prints a summary."""
+    tests = [(n, f) for n, f in sorted(namespace.items()) if n.startswith("test_") and callable(f)]
+    failed = 0
+    for name, fn in tests:
+        try:
+            fn()
+            print("PASS %s" % name)
+        except Exception:
+            failed += 1
+            print("FAIL %s" % name)
+            traceback.print_exc()
+    print("%d passed, %d failed" % (len(tests) - failed, failed))
+    sys.stdout.flush()
+    if failed:
+        sys.exit(1)

@@ -1,0 +1,62 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""SkinKit's LBS and DQS against Blender's own Armature modifier, on every
+fixture and every frame, object transforms of mesh and armature included.
+LBS within 1e-5 and DQS within 1e-4 of the mesh's bounding-box diagonal."""
+
+import os
+import sys
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+FIXTURES = ["01_bend_tube", "02_twist_forearm", "03_humanoid", "04_messy_rig"]
+TOLERANCE = {"LBS": 1e-5, "DQS": 1e-4}
+
+
+def check_fixture(name):
+    harness.open_fixture(name)
+    scene = bpy.context.scene
+    objects = harness.mesh_objects_with_armature()
+    assert objects, "fixture %s has no mesh with an Armature modifier" % name
+    frame_list = list(harness.frames(scene))
+    for obj in objects:
+        truth = {False: harness.armature_modifier_truth(obj, False, frame_list),
+                 True: harness.armature_modifier_truth(obj, True, frame_list)}
+        diag = harness.bbox_diagonal(harness.rest_positions(obj))
+        assert harness.bind(obj) == {'FINISHED'}
+        moved = 0.0
+        for method, preserve in (("LBS", False), ("DQS", True)):
+            obj.skinkit.method = method
+            worst = 0.0
+            for f in frame_list:
+                scene.frame_set(f)
+                got = harness.evaluated_positions(obj)
+                err = np.linalg.norm(got - truth[preserve][f], axis=1).max() / diag
+                worst = max(worst, err)
+                moved = max(moved, np.linalg.norm(got - harness.rest_positions(obj), axis=1).max())
+            print("%s/%s %s: max error %.3g of the bbox diagonal over %d frames"
+                  % (name, obj.name, method, worst, len(frame_list)))
+            assert worst <= TOLERANCE[method], (name, obj.name, method, worst)
+        assert moved > 0.05 * diag, "the fixture's animation should deform the mesh"
+
+
+def test_bend_tube():
+    check_fixture("01_bend_tube")
+
+
+def test_twist_forearm():
+    check_fixture("02_twist_forearm")
+
+
+def test_humanoid():
+    check_fixture("03_humanoid")
+
+
+def test_messy_rig():
+    check_fixture("04_messy_rig")
+
+
+harness.run(globals())
