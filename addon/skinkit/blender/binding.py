@@ -37,14 +37,14 @@ def topology_counts(mesh):
 
 
 def topology_signature(mesh):
-    """Hash of the connectivity (not the positions): what must not change after binding."""
+    """Hash of vertex count and connectivity (edges), not of positions or face
+    winding: what bind-time per-vertex data depends on, and must not change
+    after binding. Reordering vertices changes it; flipping normals does not."""
     h = hashlib.blake2b(digest_size=16)
-    h.update(np.array(topology_counts(mesh), dtype=np.int64).tobytes())
-    for collection, prop, per_item in ((mesh.edges, "vertices", 2), (mesh.loops, "vertex_index", 1),
-                                       (mesh.polygons, "loop_start", 1)):
-        a = np.empty(len(collection) * per_item, dtype=np.int32)
-        collection.foreach_get(prop, a)
-        h.update(a.tobytes())
+    h.update(np.array(topology_counts(mesh), dtype=np.int64)[[0, 1, 3]].tobytes())
+    edges = np.empty(len(mesh.edges) * 2, dtype=np.int32)
+    mesh.edges.foreach_get("vertices", edges)
+    h.update(edges.tobytes())
     return h.hexdigest()
 
 

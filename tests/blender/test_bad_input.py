@@ -1,0 +1,143 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Bad input after binding: a clear message, the mesh at rest, no crash, and
+a way back (Rebind or undoing the change)."""
+
+import os
+import sys
+
+import bmesh
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+from skinkit.blender import runtime  # noqa: E402
+
+
+def bound_tube(frame=20):
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    harness.bind(obj)
+    bpy.context.scene.frame_set(frame)
+    assert np.abs(harness.evaluated_positions(obj) - harness.rest_positions(obj)).max() > 0.3
+    return obj, bpy.data.objects["Armature"]
+
+
+def assert_at_rest_with_message(obj, needle):
+    message = runtime.status(obj)
+    assert needle in message, "expected %r in the status, got %r" % (needle, message)
+    np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
+                               atol=1e-6)
+
+
+def test_topology_changed_after_bind():
+    obj, _ = bound_tube()
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bm.verts.ensure_lookup_table()
+    bmesh.ops.delete(bm, geom=[bm.verts[5]], context='VERTS')
+    bm.to_mesh(obj.data)
+    bm.free()
+    obj.data.update()
+    bpy.context.view_layer.update()
+    assert_at_rest_with_message(obj, "topology")
+    bpy.context.scene.frame_set(10)  # scrubbing on keeps it safe
+    assert_at_rest_with_message(obj, "topology")
+    bpy.context.view_layer.objects.active = obj
+    assert bpy.ops.skinkit.rebind() == {'FINISHED'}
+    assert runtime.status(obj) == ""
+    assert np.abs(harness.evaluated_positions(obj) - harness.rest_positions(obj)).max() > 0.1
+
+
+def test_topology_changed_in_edit_mode():
+    obj, _ = bound_tube()
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    bpy.ops.mesh.select_all(action='SELECT')
+    # Same counts of everything, vertices in another order: counts alone
+    # would not notice, and per-vertex bind data would be scrambled.
+    bpy.ops.mesh.sort_elements(type='REVERSE', elements={'VERT'})
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.view_layer.update()
+    assert_at_rest_with_message(obj, "topology")
+
+
+def test_flipping_normals_is_not_a_topology_change():
+    obj, _ = bound_tube()
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    bpy.ops.mesh.select_all(action='SELECT')
+    bpy.ops.mesh.flip_normals()
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.view_layer.update()
+    assert runtime.status(obj) == ""
+    assert np.abs(harness.evaluated_positions(obj) - harness.rest_positions(obj)).max() > 0.3
+
+
+def test_edited_rest_shape_is_picked_up_after_edit_mode():
+    obj, _ = bound_tube()
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    bm = bmesh.from_edit_mesh(obj.data)
+    for v in bm.verts:
+        v.co.x *= 1.5  # same topology, new rest shape
+    bmesh.update_edit_mesh(obj.data)
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.scene.frame_set(12)
+    got = harness.evaluated_positions(obj)
+    assert runtime.status(obj) == ""
+    obj.modifiers[obj.skinkit.deformer_modifier].show_viewport = False
+    obj.modifiers[obj.skinkit.armature_modifier].show_viewport = True
+    np.testing.assert_allclose(got, harness.evaluated_positions(obj), atol=1e-5)
+
+
+def test_armature_deleted():
+    obj, arm = bound_tube()
+    bpy.data.objects.remove(arm)
+    bpy.context.view_layer.update()
+    assert_at_rest_with_message(obj, "armature")
+    bpy.context.scene.frame_set(3)
+    assert_at_rest_with_message(obj, "armature")
+
+
+def test_armature_unlinked_from_scene():
+    obj, arm = bound_tube()
+    bpy.context.scene.collection.objects.unlink(arm)
+    bpy.context.view_layer.update()
+    assert_at_rest_with_message(obj, "missing from the scene")
+
+
+def test_bone_renamed_then_rebind():
+    obj, arm = bound_tube()
+    arm.data.bones["Lower"].name = "Forearm"
+    bpy.context.view_layer.update()
+    assert_at_rest_with_message(obj, "'Lower'")
+    bpy.context.scene.frame_set(15)
+    assert_at_rest_with_message(obj, "'Lower'")
+    # Renaming the bone back heals the binding without user action.
+    arm.data.bones["Forearm"].name = "Lower"
+    bpy.context.view_layer.update()
+    assert runtime.status(obj) == ""
+    assert np.abs(harness.evaluated_positions(obj) - harness.rest_positions(obj)).max() > 0.3
+
+
+def test_bad_weights_refuse_to_bind():
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    before = [(m.name, m.show_viewport) for m in obj.modifiers]
+    obj.vertex_groups["Lower"].add([3], float("nan"), 'REPLACE')
+    weight = obj.vertex_groups["Lower"].weight(3)
+    if np.isfinite(weight):
+        print("note: Blender stored the NaN weight as %r" % weight)
+        return  # Blender sanitized it itself; nothing reaches SkinKit
+    try:
+        harness.bind(obj)
+        raise AssertionError("a NaN weight must refuse to bind")
+    except RuntimeError as e:
+        assert "invalid weight" in str(e), e
+    assert not obj.skinkit.bound
+    assert [(m.name, m.show_viewport) for m in obj.modifiers] == before
+
+
+harness.run(globals())

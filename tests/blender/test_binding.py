@@ -1,0 +1,175 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Bind/unbind round trip, live update on frame change, while posing and when
+the armature moves, method switch, and the per-frame path's bookkeeping."""
+
+import os
+import sys
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+from skinkit.blender import binding, runtime  # noqa: E402
+
+
+def stack_state(obj):
+    return [(m.name, m.type, m.show_viewport, m.show_render) for m in obj.modifiers]
+
+
+def open_tube():
+    harness.open_fixture("01_bend_tube")
+    return bpy.data.objects["Tube"], bpy.data.objects["Armature"]
+
+
+def test_bind_disables_armature_modifier_and_adds_deformer_after_it():
+    obj, arm = open_tube()
+    before = stack_state(obj)
+    assert harness.bind(obj) == {'FINISHED'}
+    s = obj.skinkit
+    assert s.bound and s.armature == arm
+    assert [b.name for b in s.bones] == ["Upper", "Lower"]
+    mods = list(obj.modifiers)
+    names = [m.name for m in mods]
+    arm_index = names.index(s.armature_modifier)
+    assert mods[arm_index].type == 'ARMATURE'
+    assert not mods[arm_index].show_viewport and not mods[arm_index].show_render
+    assert mods[arm_index + 1].name == s.deformer_modifier and mods[arm_index + 1].type == 'NODES'
+    assert len(mods) == len(before) + 1
+    assert obj.data.attributes.get(binding.ATTRIBUTE) is not None
+
+
+def test_unbind_restores_exactly_what_was_there():
+    obj, _ = open_tube()
+    bpy.context.scene.frame_set(12)
+    before_stack = stack_state(obj)
+    before_attrs = sorted(a.name for a in obj.data.attributes)
+    before_groups = len(bpy.data.node_groups)
+    truth = harness.evaluated_positions(obj)
+    rest = harness.rest_positions(obj)
+    harness.bind(obj)
+    obj.skinkit.method = 'DQS'
+    bpy.context.scene.frame_set(20)
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}
+    bpy.context.scene.frame_set(12)
+    assert stack_state(obj) == before_stack
+    assert sorted(a.name for a in obj.data.attributes) == before_attrs
+    assert len(bpy.data.node_groups) == before_groups
+    assert not obj.skinkit.bound and len(obj.skinkit.bones) == 0
+    np.testing.assert_array_equal(harness.rest_positions(obj), rest)  # rest never written
+    np.testing.assert_allclose(harness.evaluated_positions(obj), truth, atol=1e-6)
+
+
+def test_live_update_on_frame_change_and_method_switch():
+    obj, _ = open_tube()
+    harness.bind(obj)
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    p1 = harness.evaluated_positions(obj)
+    scene.frame_set(24)
+    p24_lbs = harness.evaluated_positions(obj)
+    assert np.abs(p24_lbs - p1).max() > 0.5, "frame change must update the deformation"
+    obj.skinkit.method = 'DQS'
+    p24_dqs = harness.evaluated_positions(obj)
+    assert np.abs(p24_dqs - p24_lbs).max() > 1e-3, "switching method must update live"
+    obj.skinkit.method = 'LBS'
+    np.testing.assert_allclose(harness.evaluated_positions(obj), p24_lbs, atol=1e-6)
+
+
+def test_posing_a_bone_updates_without_a_frame_change():
+    obj, arm = open_tube()
+    harness.bind(obj)
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    arm.animation_data_clear()  # a pose set by hand, as when posing in the viewport
+    before = harness.evaluated_positions(obj)
+    pb = arm.pose.bones["Lower"]
+    pb.rotation_mode = 'QUATERNION'
+    pb.rotation_quaternion = (0.7071068, 0.7071068, 0.0, 0.0)
+    bpy.context.view_layer.update()  # runs depsgraph_update_post, as the viewport does
+    after = harness.evaluated_positions(obj)
+    assert np.abs(after - before).max() > 0.3
+    # Same as Blender's modifier for the same pose.
+    mod = obj.modifiers[obj.skinkit.armature_modifier]
+    obj.modifiers[obj.skinkit.deformer_modifier].show_viewport = False
+    mod.show_viewport = True
+    truth = harness.evaluated_positions(obj)
+    np.testing.assert_allclose(after, truth, atol=1e-5)
+
+
+def test_moving_the_armature_object_updates():
+    # The Armature modifier skins in armature space: moving an (unparented)
+    # armature moves the bones' pivots relative to the mesh, so a posed mesh
+    # deforms differently, and SkinKit must follow the same rule live.
+    obj, arm = open_tube()
+    obj.parent = None
+    harness.bind(obj)
+    bpy.context.scene.frame_set(10)
+    before = harness.evaluated_positions(obj)
+    arm.animation_data_clear()
+    arm.location.y += 0.5
+    arm.rotation_euler.z += 0.3
+    bpy.context.view_layer.update()
+    after = harness.evaluated_positions(obj)
+    assert np.abs(after - before).max() > 0.05
+    obj.modifiers[obj.skinkit.deformer_modifier].show_viewport = False
+    obj.modifiers[obj.skinkit.armature_modifier].show_viewport = True
+    np.testing.assert_allclose(after, harness.evaluated_positions(obj), atol=1e-5)
+
+
+def test_no_update_when_nothing_changed():
+    obj, _ = open_tube()
+    harness.bind(obj)
+    scene = bpy.context.scene
+    scene.frame_set(5)
+    harness.evaluated_positions(obj)
+    cache = runtime._caches[obj.name]
+    state = cache.last_state
+    bpy.context.view_layer.update()
+    harness.evaluated_positions(obj)  # our own write fed back into depsgraph_update_post
+    assert cache.last_state is state, "an update with an unchanged pose must not deform again"
+    assert runtime._caches[obj.name] is cache, "the cache must survive frames"
+
+
+def test_bind_refuses_without_armature_modifier_and_changes_nothing():
+    obj, _ = open_tube()
+    mod = next(m for m in obj.modifiers if m.type == 'ARMATURE')
+    obj.modifiers.remove(mod)
+    before = stack_state(obj)
+    try:
+        harness.bind(obj)
+        raise AssertionError("bind without an Armature modifier must fail")
+    except RuntimeError as e:  # operator reported an error
+        assert "Armature modifier" in str(e), e
+    assert stack_state(obj) == before and not obj.skinkit.bound
+
+
+def test_bind_refuses_an_empty_mesh():
+    mesh = bpy.data.meshes.new("Empty")
+    obj = bpy.data.objects.new("Empty", mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    arm = bpy.data.objects.new("Arm", bpy.data.armatures.new("Arm"))
+    bpy.context.scene.collection.objects.link(arm)
+    obj.modifiers.new("Armature", 'ARMATURE').object = arm
+    try:
+        harness.bind(obj)
+        raise AssertionError("binding an empty mesh must fail")
+    except RuntimeError as e:
+        assert "no vertices" in str(e), e
+    assert not obj.skinkit.bound
+
+
+def test_packaged_zip_has_the_addon_and_library_under_skinkit():
+    import zipfile
+    build = os.environ.get("BLENDER_USER_SCRIPTS")
+    with zipfile.ZipFile(os.path.join(build, "skinkit.zip")) as z:
+        names = z.namelist()
+    assert all(n.startswith("skinkit/") for n in names), names[:5]
+    for needed in ("skinkit/__init__.py", "skinkit/blender_manifest.toml",
+                   "skinkit/native/libskinkit.so", "skinkit/core/__init__.py"):
+        assert needed in names, needed
+    assert not any("__pycache__" in n for n in names)
+
+
+harness.run(globals())
