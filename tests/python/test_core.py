@@ -156,3 +156,30 @@ def test_unknown_method_and_bad_pose_count():
         bad[1, 0, 3] = np.inf
         with pytest.raises(ValueError, match="pose_matrices"):
             skin.deform("DQS", bad)
+
+
+def test_volume_of_a_unit_cube_and_closedness():
+    from skinkit.core import measure
+    pos = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    # 12 outward triangles of the cube with corners indexed x*4 + y*2 + z.
+    tris = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                     [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    assert measure.is_closed(tris)
+    assert abs(measure.volume(pos, tris) - 1.0) < 1e-12
+    assert abs(measure.volume(pos * 2.0, tris) - 8.0) < 1e-12
+    assert not measure.is_closed(tris[:-1])
+
+
+def test_pc2_round_trip(tmp_path):
+    from skinkit.core import point_cache
+    frames = np.random.default_rng(1).normal(size=(5, 7, 3)).astype(np.float32)
+    path = str(tmp_path / "x.pc2")
+    with point_cache.PC2Writer(path, 7, start_frame=3) as w:
+        for f in frames:
+            w.write(f)
+    back, (start, rate) = point_cache.read_pc2(path)
+    assert (start, rate) == (3.0, 1.0)
+    np.testing.assert_array_equal(back, frames)
+    with point_cache.PC2Writer(str(tmp_path / "y.pc2"), 7, 1) as w:
+        with pytest.raises(ValueError, match="positions"):
+            w.write(np.zeros((6, 3)))

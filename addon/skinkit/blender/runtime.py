@@ -53,6 +53,7 @@ class _Cache:
             self.skin = None
 
 
+suspended = False  # True while a bake drives the frames itself
 _caches = {}    # object name -> _Cache
 _messages = {}  # object name -> last error text (absent when fine)
 
@@ -189,6 +190,8 @@ def bound_objects(scene):
 
 
 def update_scene(scene, depsgraph):
+    if suspended:
+        return
     for obj in bound_objects(scene):
         update_object(obj, depsgraph, scene)
 

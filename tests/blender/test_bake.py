@@ -1,0 +1,83 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The bake path: armature-only evaluation per frame gives the same positions
+as the live deformer, and its PC2 caches load in Blender's Mesh Cache modifier."""
+
+import os
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+from skinkit.blender import bake  # noqa: E402
+from skinkit.core import point_cache  # noqa: E402
+
+
+def test_bake_matches_armature_modifier_and_restores_modifiers():
+    harness.open_fixture("04_messy_rig")
+    obj = bpy.data.objects["Messy"]
+    frames = [1, 9, 17, 30]
+    truth = harness.armature_modifier_truth(obj, True, frames)
+    shown = [m.show_viewport for m in obj.modifiers]
+    src = bake.BakeSource(obj)
+    got = {f: out[(obj.name, "DQS")].copy() for f, out in bake.deform_frames([src], frames, ["DQS"])}
+    src.close()
+    assert [m.show_viewport for m in obj.modifiers] == shown
+    diag = harness.bbox_diagonal(harness.rest_positions(obj))
+    for f in frames:
+        assert np.linalg.norm(got[f] - truth[f], axis=1).max() / diag < 1e-4, f
+
+
+def test_pc2_loads_in_mesh_cache_modifier():
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    frames = list(range(1, 25))
+    path = os.path.join(os.path.dirname(harness.temp_blend("x")), "tube.pc2")
+    src = bake.BakeSource(obj)
+    baked = {}
+    with point_cache.PC2Writer(path, src.skin.num_vertices, frames[0]) as w:
+        for f, out in bake.deform_frames([src], frames, ["LBS"]):
+            w.write(out[(obj.name, "LBS")])
+            baked[f] = out[(obj.name, "LBS")].copy()
+    src.close()
+    for m in list(obj.modifiers):
+        obj.modifiers.remove(m)
+    obj.parent = None
+    cache = obj.modifiers.new("Cache", 'MESH_CACHE')
+    cache.cache_format = 'PC2'
+    cache.filepath = path
+    cache.frame_start = frames[0]  # Mesh Cache maps scene frame F to sample F - frame_start
+    for f in (1, 12, 24):
+        bpy.context.scene.frame_set(f)
+        np.testing.assert_allclose(harness.evaluated_positions(obj), baked[f], atol=1e-6)
+
+
+def test_main_job_script_runs_and_reports_agreement():
+    build = os.environ["BLENDER_USER_SCRIPTS"]
+    out = os.path.dirname(harness.temp_blend("x"))
+    env = dict(os.environ)
+    result = subprocess.run(
+        [bpy.app.binary_path, "-b", "--factory-startup", "-noaudio", "--python-exit-code", "1",
+         harness.fixture_path("02_twist_forearm"), "--addons", "skinkit",
+         "--python", os.path.join(harness.ROOT, "scripts", "bake_compare.py"),
+         "--", "--frames", "1-24", "--out", out],
+        capture_output=True, text=True, env=env, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    text = result.stdout
+    line = next(l for l in text.splitlines() if l.startswith("agreement"))
+    lbs, dqs = (float(x.strip().split()[-1]) for x in line.split(":")[1].split(","))
+    assert lbs < 1e-5 and dqs < 1e-4, line
+    # The candy wrapper: LBS loses volume at the twisted end, DQS keeps it.
+    rows = [l.split() for l in text.splitlines() if l.strip().startswith("24 ")]
+    lbs_vol, dqs_vol = float(rows[0][1]), float(rows[0][2])
+    assert lbs_vol < -5.0 and abs(dqs_vol) < abs(lbs_vol) / 3, rows[0]
+    for m in ("LBS", "DQS"):
+        frames, _ = point_cache.read_pc2(os.path.join(out, "Forearm_%s.pc2" % m))
+        assert frames.shape[0] == 24
+    assert build  # ran with the built add-on
+
+
+harness.run(globals())
