@@ -11,7 +11,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import binding, runtime  # noqa: E402
+from skinkit.blender import binding, compat, runtime  # noqa: E402
 
 
 def stack_state(obj):
@@ -158,6 +158,19 @@ def test_bind_refuses_an_empty_mesh():
     except RuntimeError as e:
         assert "no vertices" in str(e), e
     assert not obj.skinkit.bound
+
+
+def test_bind_refuses_a_modifier_before_the_armature_modifier():
+    obj, _ = open_tube()
+    obj.modifiers.new("Subdivision", 'SUBSURF')
+    compat.move_modifier(obj, "Subdivision", 0)
+    before = stack_state(obj)
+    try:
+        harness.bind(obj)
+        raise AssertionError("a modifier before the Armature modifier must refuse to bind")
+    except RuntimeError as e:
+        assert "Subdivision" in str(e), e
+    assert stack_state(obj) == before and not obj.skinkit.bound
 
 
 def test_packaged_zip_has_the_addon_and_library_under_skinkit():

@@ -174,6 +174,12 @@ def plan(obj, rebinding=False):
     if mod.vertex_group:
         raise BindError("Armature modifier '%s' uses a vertex group mask ('%s'), which SkinKit "
                         "does not support yet; clear it" % (mod.name, mod.vertex_group))
+    before = [m.name for m in obj.modifiers[:obj.modifiers.find(mod.name)]
+              if m.show_viewport or m.show_render]
+    if before:
+        raise BindError("Modifier '%s' comes before Armature modifier '%s'; SkinKit skins the "
+                        "mesh's own vertices, so move the Armature modifier first"
+                        % (before[0], mod.name))
     if mod.use_multi_modifier:
         raise BindError("Armature modifier '%s' has Multi Modifier on, which SkinKit does not "
                         "support" % mod.name)
