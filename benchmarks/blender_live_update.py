@@ -1,0 +1,130 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Scripted Blender benchmark: the live per-frame cost of SkinKit's deformer
+against Blender's own Armature modifier, in the same run.
+
+    BLENDER_USER_SCRIPTS=build blender -b --factory-startup -noaudio --addons skinkit \
+        --python benchmarks/blender_live_update.py -- [--vertices 50000 1000000] [--frames 30]
+
+A tube of V vertices around a chain of 64 bones, 4 influences per vertex, two
+keyframed poses; per frame the scene is scrubbed (frame_set) and the
+depsgraph evaluated, as the viewport does. Prints ms/frame for the Armature
+modifier (LBS and DQS) and for SkinKit (LBS and DQS), and their ratios.
+"""
+
+import argparse
+import sys
+import time
+
+import bpy
+import numpy as np
+
+BONES = 64
+
+
+def parse_args():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    p = argparse.ArgumentParser(prog="blender_live_update")
+    p.add_argument("--vertices", type=int, nargs="+", default=[50000, 1000000])
+    p.add_argument("--frames", type=int, default=30)
+    return p.parse_args(argv)
+
+
+def build_scene(num_vertices):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    segments = 100
+    rings = max(2, num_vertices // segments)
+    z = np.linspace(0.0, 10.0, rings)
+    a = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
+    zz, aa = np.meshgrid(z, a, indexing="ij")
+    co = np.stack([np.cos(aa), np.sin(aa), zz], -1).reshape(-1, 3).astype(np.float32)
+    r, s = np.meshgrid(np.arange(rings - 1), np.arange(segments), indexing="ij")
+    v0 = r * segments + s
+    v1 = r * segments + (s + 1) % segments
+    quads = np.stack([v0, v1, v1 + segments, v0 + segments], -1).reshape(-1).astype(np.int32)
+    mesh = bpy.data.meshes.new("Tube")
+    mesh.vertices.add(len(co))
+    mesh.vertices.foreach_set("co", co.reshape(-1))
+    mesh.loops.add(len(quads))
+    mesh.loops.foreach_set("vertex_index", quads)
+    mesh.polygons.add(len(quads) // 4)
+    mesh.polygons.foreach_set("loop_start", np.arange(0, len(quads), 4, dtype=np.int32))
+    mesh.polygons.foreach_set("loop_total", np.full(len(quads) // 4, 4, dtype=np.int32))
+    mesh.update(calc_edges=True)
+    obj = bpy.data.objects.new("Tube", mesh)
+    arm = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
+    scene = bpy.context.scene
+    scene.collection.objects.link(obj)
+    scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode='EDIT')
+    parent = None
+    for i in range(BONES):
+        b = arm.data.edit_bones.new("B%02d" % i)
+        b.head = (0, 0, 10.0 * i / BONES)
+        b.tail = (0, 0, 10.0 * (i + 1) / BONES)
+        b.parent = parent
+        b.use_connect = parent is not None
+        parent = b
+    bpy.ops.object.mode_set(mode='OBJECT')
+    # 4 influences: the bones whose centres are nearest along Z, weights ~ 1/distance.
+    centres = (np.arange(BONES) + 0.5) * 10.0 / BONES
+    d = np.abs(co[:, 2:3] - centres[None, :])
+    nearest = np.argsort(d, axis=1)[:, :4]
+    w = 1.0 / (np.take_along_axis(d, nearest, 1) + 0.05)
+    w = np.round(w / w.sum(1, keepdims=True), 2)
+    for b in range(BONES):
+        group = obj.vertex_groups.new(name="B%02d" % b)
+        rows, cols = np.nonzero(nearest == b)
+        for value in np.unique(w[rows, cols]):
+            if value > 0:
+                group.add(rows[w[rows, cols] == value].tolist(), float(value), 'REPLACE')
+    mod = obj.modifiers.new("Armature", 'ARMATURE')
+    mod.object = arm
+    for pb in arm.pose.bones:
+        pb.rotation_mode = 'QUATERNION'
+        for frame, angle in ((1, 0.0), (2, 0.05)):
+            pb.rotation_quaternion = (np.cos(angle), np.sin(angle), 0.0, 0.0)
+            pb.keyframe_insert("rotation_quaternion", frame=frame)
+    scene.frame_start, scene.frame_end = 1, 2
+    return obj
+
+
+def time_scrub(frames):
+    scene = bpy.context.scene
+    samples = []
+    for i in range(frames + 2):
+        start = time.perf_counter()
+        scene.frame_set(1 + i % 2)
+        bpy.context.evaluated_depsgraph_get()
+        samples.append(time.perf_counter() - start)
+    return 1000.0 * float(np.median(samples[2:]))
+
+
+def main():
+    args = parse_args()
+    print("Blender %s, live update per frame (median ms over %d frames)"
+          % (bpy.app.version_string, args.frames))
+    print("%10s %10s %10s %10s %10s %8s %8s" % ("vertices", "Arm LBS", "Arm DQS", "SK LBS",
+                                                "SK DQS", "LBS x", "DQS x"))
+    for n in args.vertices:
+        obj = build_scene(n)
+        mod = obj.modifiers["Armature"]
+        mod.use_deform_preserve_volume = False
+        arm_lbs = time_scrub(args.frames)
+        mod.use_deform_preserve_volume = True
+        arm_dqs = time_scrub(args.frames)
+        mod.use_deform_preserve_volume = False
+        bpy.context.view_layer.objects.active = obj
+        t0 = time.perf_counter()
+        assert bpy.ops.skinkit.bind() == {'FINISHED'}
+        bind_s = time.perf_counter() - t0
+        obj.skinkit.method = 'LBS'
+        sk_lbs = time_scrub(args.frames)
+        obj.skinkit.method = 'DQS'
+        sk_dqs = time_scrub(args.frames)
+        print("%10d %10.2f %10.2f %10.2f %10.2f %8.2f %8.2f   (bind %.2f s)"
+              % (len(obj.data.vertices), arm_lbs, arm_dqs, sk_lbs, sk_dqs, arm_lbs / sk_lbs,
+                 arm_dqs / sk_dqs, bind_s))
+
+
+main()
