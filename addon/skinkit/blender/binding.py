@@ -11,7 +11,7 @@ import hashlib
 import bpy
 import numpy as np
 
-from .. import core
+from .. import core, native
 from . import compat
 
 NODE_GROUP = "SkinKit Deform"
@@ -112,7 +112,7 @@ def build_skin(obj, arm_obj, bone_names, max_influences):
     try:
         return core.Skin(rest_positions(obj.data), bind_matrices(arm_obj, bone_names), offsets,
                          bones, weights, max_influences=max_influences)
-    except ValueError as e:
+    except (ValueError, MemoryError, native.SkinKitError) as e:
         raise BindError("Cannot bind '%s': %s" % (obj.name, e)) from None
 
 

@@ -9,12 +9,19 @@ mesh is put back at rest and the message is kept for the panel.
 """
 
 import sys
+import traceback
 
 import bpy
 import numpy as np
 
 from . import binding, compat
 from .binding import BindError
+
+
+def _topology_changed(obj, bound_vertices):
+    return ("The mesh topology of '%s' changed after binding (bound to %d vertices, it has %d "
+            "now). Press Rebind to bind the new mesh, or undo the edit."
+            % (obj.name, bound_vertices, len(obj.data.vertices)))
 
 
 class _Cache:
@@ -30,9 +37,7 @@ class _Cache:
         mesh = obj.data
         self.counts = binding.topology_counts(mesh)
         if len(mesh.vertices) != s.vertex_count or binding.topology_signature(mesh) != s.topology:
-            self.failure = ("The mesh topology of '%s' changed after binding (bound to %d "
-                            "vertices, it has %d now). Press Rebind to bind the new mesh, or "
-                            "undo the edit." % (obj.name, s.vertex_count, len(mesh.vertices)))
+            self.failure = _topology_changed(obj, s.vertex_count)
             return
         arm_obj = s.armature
         if arm_obj is None:
@@ -127,14 +132,14 @@ def update_object(obj, depsgraph, scene=None):
     if cache is not None and (cache.mode != obj.mode or cache.mesh != obj.data):
         forget(obj)
         cache = None
-    if cache is None:
-        cache = _caches[obj.name] = _Cache(obj)
-    if cache.failure:
-        _report(obj, cache.failure)
-        if obj.data.attributes.get(binding.ATTRIBUTE) is not None:
-            _to_rest(obj, cache)
-        return
     try:
+        if cache is None:
+            cache = _caches[obj.name] = _Cache(obj)
+        if cache.failure:
+            _report(obj, cache.failure)
+            if obj.data.attributes.get(binding.ATTRIBUTE) is not None:
+                _to_rest(obj, cache)
+            return
         _deform(obj, cache, depsgraph, scene or bpy.context.scene)
     except BindError as e:
         _report(obj, str(e))
@@ -142,15 +147,18 @@ def update_object(obj, depsgraph, scene=None):
     except ValueError as e:  # the native library refused this frame's input
         _report(obj, "Cannot deform '%s': %s" % (obj.name, e))
         _to_rest(obj, cache)
+    except Exception as e:  # a handler must never raise into Blender
+        if obj.name not in _messages:
+            traceback.print_exc()
+        _report(obj, "SkinKit internal error on '%s': %s" % (obj.name, e))
+        _to_rest(obj, cache)
 
 
 def _deform(obj, cache, depsgraph, scene):
     s = obj.skinkit
     mesh = obj.data
     if binding.topology_counts(mesh) != cache.counts:
-        raise BindError("The mesh topology of '%s' changed after binding (bound to %d vertices, "
-                        "it has %d now). Press Rebind, or undo the edit."
-                        % (obj.name, cache.counts[0], len(mesh.vertices)))
+        raise BindError(_topology_changed(obj, cache.counts[0]))
     arm_obj = s.armature
     if arm_obj is None or scene.objects.get(arm_obj.name) != arm_obj:
         raise BindError("The armature of '%s' is missing from the scene (deleted?). Restore it, "
