@@ -29,8 +29,16 @@ def parse_args():
     return p.parse_args(argv)
 
 
+def clear_scene():
+    """Removes every object and its data (without resetting preferences, which
+    would disable the add-on when Blender runs as a Python module)."""
+    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.armatures, bpy.data.actions):
+        for item in list(collection):
+            collection.remove(item)
+
+
 def build_scene(num_vertices):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    clear_scene()
     segments = 100
     rings = max(2, num_vertices // segments)
     z = np.linspace(0.0, 10.0, rings)
