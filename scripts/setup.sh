@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-PACKAGES=(cmake make g++ blender libglm-dev libgtest-dev libbenchmark-dev python3-numpy python3-pytest)
+PACKAGES=(cmake make g++ blender libglm-dev libgtest-dev libbenchmark-dev python3-numpy python3-pytest
+          xvfb xauth libgl1-mesa-dri)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

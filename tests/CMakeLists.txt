@@ -29,3 +29,15 @@ foreach(script ${SKINKIT_BLENDER_TESTS})
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh ${SKINKIT_BLENDER} ${CMAKE_BINARY_DIR} ${script})
   set_tests_properties(blender_${name} PROPERTIES LABELS blender TIMEOUT 600)
 endforeach()
+
+# UI tests: the real Blender window under Xvfb with Mesa's software OpenGL.
+find_program(SKINKIT_XVFB_RUN xvfb-run)
+if(SKINKIT_XVFB_RUN)
+  add_test(NAME ui_viewport_live
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ui/run_ui_test.sh ${SKINKIT_BLENDER} ${CMAKE_BINARY_DIR}
+            ${CMAKE_SOURCE_DIR}/blend_fixtures/01_bend_tube.blend
+            ${CMAKE_CURRENT_SOURCE_DIR}/ui/test_viewport_live.py)
+  set_tests_properties(ui_viewport_live PROPERTIES LABELS ui TIMEOUT 400)
+else()
+  message(STATUS "xvfb-run not found: UI tests not registered")
+endif()

@@ -64,6 +64,31 @@ def deform_bone_names(obj, arm_obj):
     return [b.name for b in arm_obj.data.bones if b.use_deform and b.name in groups]
 
 
+def bbone_names(arm_obj, bone_names):
+    """Bound bones with B-Bone segments: Blender's modifier bends vertices along
+    their segments; SkinKit deforms them as single bones for now."""
+    bones = arm_obj.data.bones
+    return [n for n in bone_names if n in bones and bones[n].bbone_segments > 1]
+
+
+def limitations(obj):
+    """What makes SkinKit's result differ from the Armature modifier on this
+    binding, as sentences for the panel and the bind report ([] if nothing)."""
+    s = obj.skinkit
+    notes = []
+    if s.armature is not None:
+        bb = bbone_names(s.armature, [b.name for b in s.bones])
+        if bb:
+            notes.append("%d bound bone(s) use B-Bone segments (e.g. '%s'); SkinKit deforms "
+                         "them as plain bones, so the result differs from the Armature modifier "
+                         "there" % (len(bb), bb[0]))
+    keys = obj.data.shape_keys
+    if keys is not None and len(keys.key_blocks) > 1:
+        notes.append("the mesh has shape keys; SkinKit skins the basis shape and adds active "
+                     "shape keys unskinned")
+    return notes
+
+
 def read_influences(obj, bone_names):
     """CSR influences (offsets (V+1,), bones (nnz,), weights (nnz,)) from the
     vertex groups named in bone_names; other groups are skipped."""

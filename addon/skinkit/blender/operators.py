@@ -33,8 +33,11 @@ class SKINKIT_OT_bind(bpy.types.Operator):
         runtime.forget(obj)
         runtime.request_update(obj)
         message = runtime.status(obj)
+        notes = binding.limitations(obj)
         if message:
             self.report({'WARNING'}, message)
+        elif notes:
+            self.report({'WARNING'}, "Bound '%s', but %s" % (obj.name, "; ".join(notes)))
         else:
             self.report({'INFO'}, "Bound '%s' to %d bones of '%s'"
                         % (obj.name, len(names), obj.skinkit.armature.name))

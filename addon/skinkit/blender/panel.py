@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import runtime
+from . import binding, runtime
 
 
 class SKINKIT_PT_skinning(bpy.types.Panel):
@@ -36,13 +36,23 @@ class SKINKIT_PT_skinning(bpy.types.Panel):
         if not message and mod is not None and (mod.show_viewport or mod.show_render):
             message = ("Armature modifier '%s' is on again: the mesh is deformed twice. Turn it "
                        "off, or Unbind." % mod.name)
+        # Characters per line that fit the panel (icon and margins aside).
+        width = max(16, int(context.region.width / (7.0 * context.preferences.view.ui_scale)) - 6)
         if message:
-            box = layout.box()
-            for i, line in enumerate(_wrap(message, 48)):
-                box.label(text=line, icon='ERROR' if i == 0 else 'BLANK1')
+            _note(layout, message, 'ERROR', width)
+        for note in binding.limitations(obj):
+            _note(layout, note[0].upper() + note[1:] + ".", 'INFO', width)
         row = layout.row(align=True)
         row.operator("skinkit.rebind", icon='FILE_REFRESH')
         row.operator("skinkit.unbind", icon='X')
+
+
+def _note(layout, text, icon, width):
+    box = layout.box()
+    col = box.column(align=True)
+    col.scale_y = 0.8
+    for i, line in enumerate(_wrap(text, width)):
+        col.label(text=line, icon=icon if i == 0 else 'BLANK1')
 
 
 def _wrap(text, width):

@@ -1,0 +1,135 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""In the real Blender window (Xvfb, software OpenGL): bind from the Modifier
+tab's context, scrub, and check the viewport pictures. Run by
+tests/ui/run_ui_test.sh; exits non-zero on failure.
+
+Checks: the SkinKit panel draws without error, binding works from the window,
+the viewport shows the mesh deformed at a bent frame (pixels change against
+the rest frame), and switching to DQS changes the picture again.
+"""
+
+import os
+import sys
+import tempfile
+import traceback
+
+import bpy
+import numpy as np
+
+OUT = os.environ.get("SKINKIT_UI_OUT") or tempfile.mkdtemp(prefix="skinkit_ui_")
+state = {"step": 0, "draws": 0, "shots": {}}
+failures = []
+
+
+def screenshot(name):
+    win = bpy.context.window_manager.windows[0]
+    path = os.path.join(OUT, name + ".png")
+    with bpy.context.temp_override(window=win, screen=win.screen):
+        bpy.ops.screen.screenshot(filepath=path)
+    image = bpy.data.images.load(path)
+    w, h = image.size
+    pixels = np.empty(w * h * 4, dtype=np.float32)
+    image.pixels.foreach_get(pixels)
+    bpy.data.images.remove(image)
+    state["shots"][name] = pixels.reshape(h, w, 4)[..., :3]
+
+
+def viewport_box():
+    """(x0, y0, x1, y1) of the 3D viewport in window pixels (origin bottom-left)."""
+    win = bpy.context.window_manager.windows[0]
+    area = max((a for a in win.screen.areas if a.type == 'VIEW_3D'), key=lambda a: a.width * a.height)
+    return area.x, area.y, area.x + area.width, area.y + area.height
+
+
+def changed_fraction(a, b):
+    x0, y0, x1, y1 = viewport_box()
+    da = state["shots"][a][y0:y1, x0:x1]
+    db = state["shots"][b][y0:y1, x0:x1]
+    return float((np.abs(da - db).max(axis=2) > 0.05).mean())
+
+
+def check(condition, message):
+    if not condition:
+        failures.append(message)
+        print("FAIL:", message)
+
+
+def step():
+    try:
+        return _step()
+    except Exception:
+        traceback.print_exc()
+        failures.append("exception in the UI script")
+        finish()
+        return None
+
+
+def _step():
+    win = bpy.context.window_manager.windows[0]
+    obj = bpy.data.objects["Tube"]
+    scene = bpy.context.scene
+    state["step"] += 1
+    n = state["step"]
+    if n == 1:
+        from skinkit.blender import panel
+        original = panel.SKINKIT_PT_skinning.draw
+
+        def counting_draw(self, context):
+            state["draws"] += 1
+            original(self, context)
+        panel.SKINKIT_PT_skinning.draw = counting_draw
+        for o in bpy.context.view_layer.objects:
+            o.select_set(o == obj)
+        bpy.context.view_layer.objects.active = obj
+        scene.frame_set(1)
+        return 0.5
+    if n == 2:
+        for area in win.screen.areas:
+            if area.type == 'PROPERTIES':
+                area.spaces[0].context = 'MODIFIER'
+            if area.type == 'VIEW_3D':
+                for region in area.regions:
+                    if region.type == 'WINDOW':
+                        with bpy.context.temp_override(window=win, area=area, region=region):
+                            bpy.ops.view3d.view_selected()
+        return 0.5
+    if n == 3:
+        check(state["draws"] > 0, "the SkinKit panel was not drawn in the Modifier tab")
+        screenshot("rest")
+        with bpy.context.temp_override(window=win, object=obj, active_object=obj):
+            check(bpy.ops.skinkit.bind() == {'FINISHED'}, "bind from the window failed")
+        scene.frame_set(1)
+        return 0.5
+    if n == 4:
+        screenshot("bound_frame1")
+        scene.frame_set(24)
+        return 0.5
+    if n == 5:
+        screenshot("lbs_frame24")
+        obj.skinkit.method = 'DQS'
+        return 0.5
+    if n == 6:
+        screenshot("dqs_frame24")
+        # Binding alone changes nothing on screen at the fixture's first frame
+        # (SkinKit reproduces the Armature modifier), the bend does.
+        check(changed_fraction("rest", "bound_frame1") < 0.002,
+              "binding changed the picture at frame 1: %.4f" % changed_fraction("rest", "bound_frame1"))
+        check(changed_fraction("bound_frame1", "lbs_frame24") > 0.01,
+              "scrubbing to the bent frame did not change the viewport")
+        check(changed_fraction("lbs_frame24", "dqs_frame24") > 0.0005,
+              "switching LBS to DQS did not change the viewport")
+        print("viewport change: bind %.4f, bend %.4f, LBS->DQS %.4f" % (
+            changed_fraction("rest", "bound_frame1"), changed_fraction("bound_frame1", "lbs_frame24"),
+            changed_fraction("lbs_frame24", "dqs_frame24")))
+        finish()
+    return None
+
+
+def finish():
+    print("screenshots in", OUT)
+    print("%d passed, %d failed" % (0 if failures else 1, 1 if failures else 0))
+    sys.stdout.flush()
+    os._exit(1 if failures else 0)
+
+
+bpy.app.timers.register(step, first_interval=2.0)
