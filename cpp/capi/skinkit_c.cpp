@@ -101,8 +101,8 @@ int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_vertices, int32
 
 int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
                             const double* pose_matrices, const double* object_to_skeleton,
-                            const double* skeleton_to_object, uint32_t flags,
-                            float* out_positions, float* out_normals) {
+                            const double* skeleton_to_object, const float* rest_positions,
+                            uint32_t flags, float* out_positions, float* out_normals) {
   return guarded([&] {
     require(skin != nullptr, "skin: null handle");
     require((flags & ~static_cast<uint32_t>(SKINKIT_OUTPUT_OFFSETS)) == 0, "flags: unknown bits");
@@ -112,6 +112,7 @@ int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bone
     desc.pose_matrices = pose_matrices;
     desc.object_to_skeleton = object_to_skeleton;
     desc.skeleton_to_object = skeleton_to_object;
+    desc.rest_positions = rest_positions;
     desc.output_offsets = (flags & SKINKIT_OUTPUT_OFFSETS) != 0;
     desc.out_positions = out_positions;
     desc.out_normals = out_normals;

@@ -84,13 +84,16 @@ SKINKIT_API int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_ver
  * object_to_skeleton, skeleton_to_object: row-major 4x4 double or NULL for
  *                identity (Blender: armature.matrix_world^-1 @ mesh.matrix_world
  *                and its inverse).
+ * rest_positions: #V by 3 float or NULL: this frame's undeformed shape (for
+ *                example after shape keys) instead of the bound rest shape.
  * out_positions: #V by 3 float, mesh object space.
  * out_normals:   #V by 3 float or NULL.
  * Not thread-safe for concurrent calls on the same handle. */
 SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
                                         const double* pose_matrices,
                                         const double* object_to_skeleton,
-                                        const double* skeleton_to_object, uint32_t flags,
+                                        const double* skeleton_to_object,
+                                        const float* rest_positions, uint32_t flags,
                                         float* out_positions, float* out_normals);
 
 /* model[i] = model[parents[i]] * local[i]; parents[i] in [-1, i).

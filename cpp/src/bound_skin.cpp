@@ -111,7 +111,7 @@ void BoundSkin::deform(const DeformDesc& desc) {
   SkinningJob job;
   job.num_vertices = num_vertices_;
   job.influences_per_vertex = influences_.per_vertex;
-  job.rest_positions = rest_positions_.data();
+  job.rest_positions = desc.rest_positions ? desc.rest_positions : rest_positions_.data();
   job.rest_normals = rest_normals_.empty() ? nullptr : rest_normals_.data();
   job.bones = influences_.bones.data();
   job.weights = influences_.weights.data();

@@ -44,7 +44,7 @@ TEST(CApi, CreateInfoDeformAndSuccessClearsTheError) {
   EXPECT_EQ(rest, 0);
   std::vector<float> out(3 * nv), normals(3 * nv);
   for (int32_t method : {SKINKIT_METHOD_LBS, SKINKIT_METHOD_DQS}) {
-    ASSERT_EQ(skinkit_skin_deform(f.skin, method, 2, f.bind.data(), nullptr, nullptr, 0, out.data(),
+    ASSERT_EQ(skinkit_skin_deform(f.skin, method, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(),
                                   normals.data()),
               SKINKIT_OK);
     for (size_t i = 0; i < out.size(); ++i) EXPECT_NEAR(out[i], f.tube.positions[i], 1e-6f);
@@ -67,29 +67,29 @@ TEST(CApi, DeformErrorPaths) {
   ASSERT_EQ(f.create(), SKINKIT_OK);
   std::vector<float> out(3 * f.tube.num_vertices);
   // Wrong bone count.
-  EXPECT_EQ(skinkit_skin_deform(f.skin, SKINKIT_METHOD_LBS, 1, f.bind.data(), nullptr, nullptr, 0,
-                                out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, SKINKIT_METHOD_LBS, 1, f.bind.data(), nullptr, nullptr,
+                                nullptr, 0, out.data(), nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(std::string(skinkit_last_error()).find("pose_matrices"), std::string::npos);
   // Unknown method and flags.
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 42, 2, f.bind.data(), nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 42, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, 8u, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 8u, out.data(), nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   // NaN pose, singular object space, missing output.
   std::vector<double> nan_pose = f.bind;
   nan_pose[5] = std::nan("");
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, nan_pose.data(), nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, nan_pose.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   const double zero[16] = {0};
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 1, 2, f.bind.data(), zero, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 1, 2, f.bind.data(), zero, nullptr, nullptr, 0, out.data(), nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, 0, nullptr, nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, nullptr, nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(skinkit_skin_deform(nullptr, 0, 2, f.bind.data(), nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(nullptr, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   // A failed call leaves the handle usable.
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr),
             SKINKIT_OK);
 }
 
@@ -111,7 +111,7 @@ TEST(CApi, EmptyMeshBindsAndDeforms) {
   const double bind[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   ASSERT_EQ(skinkit_skin_create(0, nullptr, nullptr, 1, bind, offsets, nullptr, nullptr, 0, &skin),
             SKINKIT_OK);
-  EXPECT_EQ(skinkit_skin_deform(skin, 1, 1, bind, nullptr, nullptr, 0, nullptr, nullptr), SKINKIT_OK);
+  EXPECT_EQ(skinkit_skin_deform(skin, 1, 1, bind, nullptr, nullptr, nullptr, 0, nullptr, nullptr), SKINKIT_OK);
   skinkit_skin_destroy(skin);
 }
 

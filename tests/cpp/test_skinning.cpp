@@ -275,6 +275,36 @@ TEST(Skinning, OffsetsOutputIsDeformedMinusRest) {
     EXPECT_NEAR(offsets[i], full.positions[i] - t.positions[i], 1e-6f);
 }
 
+TEST(Skinning, FrameRestPositionsReplaceTheBoundShape) {
+  // A shape-keyed frame: skinning the frame's own rest shape (as Blender's
+  // modifier does after shape keys) and offsets relative to it.
+  const auto t = make_tube();
+  const auto bind = tube_bind();
+  auto skin = bind_tube(t, bind);
+  std::vector<float> keyed = t.positions;
+  for (size_t i = 0; i < keyed.size(); i += 3) keyed[i] *= 1.3f;
+  const Pose p = bent_pose(bind, 1.0, 0.5);
+  const auto pose_rm = row_major(p.pose);
+  std::vector<float> out(keyed.size());
+  for (Method m : {Method::kLBS, Method::kDQS}) {
+    DeformDesc d;
+    d.method = m;
+    d.num_bones = 2;
+    d.pose_matrices = pose_rm.data();
+    d.rest_positions = keyed.data();
+    d.output_offsets = true;
+    d.out_positions = out.data();
+    skin.deform(d);
+    // Rebinding on the keyed shape gives the same deformation.
+    test::Tube keyed_tube = t;
+    keyed_tube.positions = keyed;
+    auto rebound = bind_tube(keyed_tube, bind);
+    const Frame f = deform(rebound, m, p.pose);
+    for (size_t i = 0; i < out.size(); ++i)
+      EXPECT_NEAR(out[i] + keyed[i], f.positions[i], 1e-5f) << "method " << int(m);
+  }
+}
+
 TEST(Skinning, PruningKeepsTheHeaviestInfluences) {
   auto t = make_tube();
   const auto bind = tube_bind();

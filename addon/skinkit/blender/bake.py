@@ -10,6 +10,7 @@ import bpy
 import numpy as np
 
 from . import binding
+from .shape_keys import ShapeKeyRest
 
 
 class BakeSource:
@@ -38,16 +39,20 @@ class BakeSource:
                                     % (missing[0], self.armature.name))
         self.pose_index = np.array([index[n] for n in self.bone_names], dtype=np.intp)
         self.pose_buffer = np.empty(len(self.armature.pose.bones) * 16, dtype=np.float32)
+        shape = ShapeKeyRest(obj)
+        self.shape = shape if shape.present and shape.supported else None
 
     def frame_inputs(self, depsgraph):
-        """(pose (B,4,4), object_to_armature (4,4), armature_to_object (4,4)) now."""
+        """(pose (B,4,4), object_to_armature (4,4), armature_to_object (4,4),
+        rest (V,3) after shape keys or None) now."""
         arm_eval = self.armature.evaluated_get(depsgraph)
         obj_eval = self.obj.evaluated_get(depsgraph)
         arm_eval.pose.bones.foreach_get("matrix", self.pose_buffer)
         pose = self.pose_buffer.reshape(-1, 4, 4).transpose(0, 2, 1)[self.pose_index]
         to_arm = (np.array(arm_eval.matrix_world.inverted_safe(), dtype=np.float64)
                   @ np.array(obj_eval.matrix_world, dtype=np.float64))
-        return pose, to_arm, np.linalg.inv(to_arm)
+        rest = self.shape.rest(self.shape.state(self.obj)) if self.shape is not None else None
+        return pose, to_arm, np.linalg.inv(to_arm), rest
 
     def close(self):
         self.skin.close()
@@ -84,7 +89,8 @@ def deform_frames(sources, frames, methods):
             scene.frame_set(frame)
             depsgraph = bpy.context.evaluated_depsgraph_get()
             for src in sources:
-                pose, to_arm, from_arm = src.frame_inputs(depsgraph)
+                pose, to_arm, from_arm, rest = src.frame_inputs(depsgraph)
                 for m in methods:
-                    src.skin.deform(m, pose, to_arm, from_arm, out=outputs[(src.obj.name, m)])
+                    src.skin.deform(m, pose, to_arm, from_arm, out=outputs[(src.obj.name, m)],
+                                    rest_positions=rest)
             yield frame, outputs

@@ -83,9 +83,9 @@ def limitations(obj):
                          "them as plain bones, so the result differs from the Armature modifier "
                          "there" % (len(bb), bb[0]))
     keys = obj.data.shape_keys
-    if keys is not None and len(keys.key_blocks) > 1:
-        notes.append("the mesh has shape keys; SkinKit skins the basis shape and adds active "
-                     "shape keys unskinned")
+    if keys is not None and not keys.use_relative:
+        notes.append("the mesh has absolute shape keys, which SkinKit does not evaluate; it "
+                     "skins the basis shape")
     return notes
 
 

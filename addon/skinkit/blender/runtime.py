@@ -16,6 +16,7 @@ import numpy as np
 
 from . import binding, compat
 from .binding import BindError
+from .shape_keys import ShapeKeyRest
 
 
 def _topology_changed(obj, bound_vertices):
@@ -50,6 +51,8 @@ class _Cache:
             self.failure = str(e)
             return
         self.out = np.empty((self.skin.num_vertices, 3), dtype=np.float32)
+        shape = ShapeKeyRest(obj)
+        self.shape = shape if shape.present and shape.supported else None
         self.pose_index = None  # built on first update from the armature's pose bones
 
     def close(self):
@@ -173,16 +176,19 @@ def _deform(obj, cache, depsgraph, scene):
     pose = cache.pose_buffer.reshape(-1, 4, 4).transpose(0, 2, 1)[cache.pose_index]
     object_to_armature = (np.array(arm_eval.matrix_world.inverted_safe(), dtype=np.float64)
                           @ np.array(obj_eval.matrix_world, dtype=np.float64))
-    state = (s.method, pose.tobytes(), object_to_armature.tobytes())
+    shape_state = cache.shape.state(obj) if cache.shape is not None else None
+    state = (s.method, pose.tobytes(), object_to_armature.tobytes(),
+             None if shape_state is None else (shape_state[0].tobytes(), shape_state[1]))
     attr = mesh.attributes.get(binding.ATTRIBUTE)
     if state == cache.last_state and attr is not None:
         return
+    rest = cache.shape.rest(shape_state) if shape_state is not None else None
     try:
         armature_to_object = np.linalg.inv(object_to_armature)
     except np.linalg.LinAlgError:
         raise BindError("'%s' or its armature has a zero scale" % obj.name) from None
     cache.skin.deform(s.method, pose, object_to_armature, armature_to_object, offsets=True,
-                      out=cache.out)
+                      out=cache.out, rest_positions=rest)
     if attr is None:
         attr = compat.float_vector_attribute(mesh, binding.ATTRIBUTE)
     attr.data.foreach_set("vector", cache.out.reshape(-1))

@@ -75,13 +75,15 @@ class Skin:
                    rest_normals=rest_normals, max_influences=max_influences)
 
     def deform(self, method, pose_matrices, object_to_skeleton=None, skeleton_to_object=None,
-               normals=False, offsets=False, out=None, out_normals=None):
+               normals=False, offsets=False, out=None, out_normals=None, rest_positions=None):
         """Deforms one frame.
 
         pose_matrices: (B,4,4) posed bone matrices in skeleton space.
         object_to_skeleton / skeleton_to_object: (4,4) or None (identity); for
         Blender, armature.matrix_world^-1 @ mesh.matrix_world and its inverse.
-        offsets=True returns deformed - rest. out / out_normals: optional
+        rest_positions: (V,3) undeformed shape of this frame (e.g. after shape
+        keys) to skin instead of the bound rest shape; offsets are then
+        relative to it. offsets=True returns deformed - rest. out / out_normals: optional
         preallocated (V,3) float32 C-contiguous arrays to fill.
         Returns positions, or (positions, normals) when normals=True.
         """
@@ -97,10 +99,13 @@ class Skin:
             if not self.has_normals:
                 raise ValueError("normals: this skin was bound without rest_normals")
             n_out = self._output(out_normals, "out_normals")
+        rest = None
+        if rest_positions is not None:
+            rest = as_float32(rest_positions, "rest_positions", (self.num_vertices, 3))
         flags = native.OUTPUT_OFFSETS if offsets else 0
         native.check(self._lib.skinkit_skin_deform(
             self._handle, code, self.num_bones, native.f64(pose), native.f64(pre),
-            native.f64(post), flags, native.f32(out), native.f32(n_out)))
+            native.f64(post), native.f32(rest), flags, native.f32(out), native.f32(n_out)))
         return (out, n_out) if normals else out
 
     def _output(self, array, name):

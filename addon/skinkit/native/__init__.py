@@ -43,7 +43,7 @@ _SIGNATURES = {
     "skinkit_skin_info": (_c_int32, [
         _p_skin, _p_int32, _p_int32, _p_int32, _p_int32, _p_int32]),
     "skinkit_skin_deform": (_c_int32, [
-        _p_skin, _c_int32, _c_int32, _p_double, _p_double, _p_double,
+        _p_skin, _c_int32, _c_int32, _p_double, _p_double, _p_double, _p_float,
         ctypes.c_uint32, _p_float, _p_float]),
     "skinkit_local_to_model": (_c_int32, [_c_int32, _p_int32, _p_double, _p_double]),
     "skinkit_skinning_matrices": (_c_int32, [_c_int32, _p_double, _p_double, _p_double]),

@@ -34,6 +34,10 @@ struct DeformDesc {
   // * mesh.matrix_world, skeleton_to_object its inverse.
   const double* object_to_skeleton = nullptr;
   const double* skeleton_to_object = nullptr;
+  // #V by 3 or null: this frame's undeformed shape (Blender: the mesh after
+  // its shape keys) to skin instead of the bound rest positions. Offsets are
+  // then relative to it. Non-finite values propagate to the output.
+  const float* rest_positions = nullptr;
   bool output_offsets = false;
   float* out_positions = nullptr;  // #V by 3
   float* out_normals = nullptr;    // #V by 3 or null; needs rest normals
