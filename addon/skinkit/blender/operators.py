@@ -12,6 +12,13 @@ def _active_mesh(context):
     return obj if obj is not None and obj.type == 'MESH' else None
 
 
+class _OnBoundMesh:
+    @classmethod
+    def poll(cls, context):
+        obj = _active_mesh(context)
+        return obj is not None and obj.skinkit.bound
+
+
 class SKINKIT_OT_bind(bpy.types.Operator):
     """Bind the mesh to the armature of its Armature modifier, and deform it with SkinKit"""
     bl_idname = "skinkit.bind"
@@ -44,16 +51,11 @@ class SKINKIT_OT_bind(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class SKINKIT_OT_unbind(bpy.types.Operator):
+class SKINKIT_OT_unbind(_OnBoundMesh, bpy.types.Operator):
     """Remove SkinKit's deformer and restore the Armature modifier as it was"""
     bl_idname = "skinkit.unbind"
     bl_label = "Unbind"
     bl_options = {'REGISTER', 'UNDO'}
-
-    @classmethod
-    def poll(cls, context):
-        obj = _active_mesh(context)
-        return obj is not None and obj.skinkit.bound
 
     def execute(self, context):
         obj = context.object
@@ -64,16 +66,11 @@ class SKINKIT_OT_unbind(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class SKINKIT_OT_rebind(bpy.types.Operator):
+class SKINKIT_OT_rebind(_OnBoundMesh, bpy.types.Operator):
     """Bind again from the current mesh, vertex groups and bones (after editing them)"""
     bl_idname = "skinkit.rebind"
     bl_label = "Rebind"
     bl_options = {'REGISTER', 'UNDO'}
-
-    @classmethod
-    def poll(cls, context):
-        obj = _active_mesh(context)
-        return obj is not None and obj.skinkit.bound
 
     def execute(self, context):
         obj = context.object
@@ -95,11 +92,4 @@ class SKINKIT_OT_rebind(bpy.types.Operator):
 CLASSES = (SKINKIT_OT_bind, SKINKIT_OT_unbind, SKINKIT_OT_rebind)
 
 
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -52,13 +52,14 @@ class SkinKitSettings(bpy.types.PropertyGroup):
 CLASSES = (SkinKitBone, SkinKitSettings)
 
 
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
 def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Object.skinkit = PointerProperty(type=SkinKitSettings)
 
 
 def unregister():
     del bpy.types.Object.skinkit
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
