@@ -63,9 +63,15 @@ def armature_modifier_truth(obj, preserve_volume, frame_list):
     return out
 
 
-def bind(obj):
-    """Runs skinkit.bind on obj as the active object; returns the operator result."""
+def select_only(obj):
+    for o in bpy.context.view_layer.objects:
+        o.select_set(o == obj)
     bpy.context.view_layer.objects.active = obj
+
+
+def bind(obj):
+    """Runs skinkit.bind on obj alone (active and only selection); returns the result."""
+    select_only(obj)
     return bpy.ops.skinkit.bind()
 
 

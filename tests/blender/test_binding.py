@@ -173,6 +173,29 @@ def test_bind_refuses_a_modifier_before_the_armature_modifier():
     assert stack_state(obj) == before and not obj.skinkit.bound
 
 
+def test_bind_acts_on_every_selected_mesh():
+    harness.open_fixture("01_bend_tube")
+    first = bpy.data.objects["Tube"]
+    second = first.copy()
+    second.data = first.data.copy()  # its own mesh: a second part of the character
+    second.name = "Tube.second"
+    bpy.context.scene.collection.objects.link(second)
+    empty = bpy.data.objects.new("NoArmature", bpy.data.meshes.new("NoArmature"))
+    bpy.context.scene.collection.objects.link(empty)
+    harness.select_only(first)
+    second.select_set(True)
+    empty.select_set(True)
+    try:
+        bpy.ops.skinkit.bind()
+    except RuntimeError as e:  # the mesh without an armature is reported, the others bind
+        assert "NoArmature" in str(e), e
+    assert first.skinkit.bound and second.skinkit.bound and not empty.skinkit.bound
+    bpy.context.scene.frame_set(20)
+    assert np.abs(harness.evaluated_positions(second) - harness.rest_positions(second)).max() > 0.3
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}
+    assert not first.skinkit.bound and not second.skinkit.bound
+
+
 def test_packaged_zip_has_the_addon_and_library_under_skinkit():
     import zipfile
     build = os.environ.get("BLENDER_USER_SCRIPTS")

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""skinkit.bind, skinkit.unbind, skinkit.rebind."""
+"""skinkit.bind, skinkit.unbind, skinkit.rebind: on the active mesh and every
+other selected mesh (a character is often several meshes on one armature)."""
 
 import bpy
 
@@ -7,89 +8,103 @@ from . import binding, runtime
 from .binding import BindError
 
 
-def _active_mesh(context):
-    obj = context.object
-    return obj if obj is not None and obj.type == 'MESH' else None
+def _targets(context, bound):
+    """The active mesh and the selected meshes whose binding state is `bound`,
+    active first."""
+    objects = []
+    active = context.object
+    if active is not None:
+        objects.append(active)
+    objects += [o for o in getattr(context, "selected_objects", []) if o != active]
+    return [o for o in objects if o.type == 'MESH' and o.skinkit.bound == bound]
 
 
-class _OnBoundMesh:
-    @classmethod
-    def poll(cls, context):
-        obj = _active_mesh(context)
-        return obj is not None and obj.skinkit.bound
+def _report_all(op, done, failed, verb):
+    """One report for many objects: errors first, then a summary."""
+    for obj, message in failed:
+        op.report({'ERROR'}, message if len(failed) + len(done) == 1 else "%s: %s" % (obj.name, message))
+    if done:
+        notes = [n for obj in done for n in binding.limitations(obj)]
+        messages = [runtime.status(obj) for obj in done if runtime.status(obj)]
+        names = ", ".join("'%s'" % o.name for o in done)
+        if messages or notes:
+            op.report({'WARNING'}, "%s %s, but %s" % (verb, names, "; ".join(messages + notes)))
+        else:
+            op.report({'INFO'}, "%s %s" % (verb, names))
+    return {'FINISHED'} if done else {'CANCELLED'}
 
 
 class SKINKIT_OT_bind(bpy.types.Operator):
-    """Bind the mesh to the armature of its Armature modifier, and deform it with SkinKit"""
+    """Bind the mesh (and the other selected meshes) to the armature of its Armature modifier, and deform it with SkinKit"""
     bl_idname = "skinkit.bind"
     bl_label = "Bind"
     bl_options = {'REGISTER', 'UNDO'}
 
     @classmethod
     def poll(cls, context):
-        obj = _active_mesh(context)
-        return obj is not None and not obj.skinkit.bound
+        return bool(_targets(context, bound=False))
 
     def execute(self, context):
-        obj = context.object
-        try:
-            names = binding.bind(obj)
-        except BindError as e:
-            self.report({'ERROR'}, str(e))
-            return {'CANCELLED'}
-        runtime.forget(obj)
-        runtime.request_update(obj)
-        message = runtime.status(obj)
-        notes = binding.limitations(obj)
-        if message:
-            self.report({'WARNING'}, message)
-        elif notes:
-            self.report({'WARNING'}, "Bound '%s', but %s" % (obj.name, "; ".join(notes)))
-        else:
-            self.report({'INFO'}, "Bound '%s' to %d bones of '%s'"
-                        % (obj.name, len(names), obj.skinkit.armature.name))
-        return {'FINISHED'}
+        done, failed = [], []
+        for obj in _targets(context, bound=False):
+            try:
+                binding.bind(obj)
+            except BindError as e:
+                failed.append((obj, str(e)))
+                continue
+            runtime.forget(obj)
+            runtime.request_update(obj)
+            done.append(obj)
+        return _report_all(self, done, failed, "Bound")
 
 
-class SKINKIT_OT_unbind(_OnBoundMesh, bpy.types.Operator):
+class SKINKIT_OT_unbind(bpy.types.Operator):
     """Remove SkinKit's deformer and restore the Armature modifier as it was"""
     bl_idname = "skinkit.unbind"
     bl_label = "Unbind"
     bl_options = {'REGISTER', 'UNDO'}
 
+    @classmethod
+    def poll(cls, context):
+        return bool(_targets(context, bound=True))
+
     def execute(self, context):
-        obj = context.object
-        runtime.forget(obj)
-        binding.unbind(obj)
-        obj.data.update_tag()
-        self.report({'INFO'}, "Unbound '%s'" % obj.name)
-        return {'FINISHED'}
+        done = _targets(context, bound=True)
+        for obj in done:
+            runtime.forget(obj)
+            binding.unbind(obj)
+            obj.data.update_tag()
+        return _report_all(self, done, [], "Unbound")
 
 
-class SKINKIT_OT_rebind(_OnBoundMesh, bpy.types.Operator):
+class SKINKIT_OT_rebind(bpy.types.Operator):
     """Bind again from the current mesh, vertex groups and bones (after editing them)"""
     bl_idname = "skinkit.rebind"
     bl_label = "Rebind"
     bl_options = {'REGISTER', 'UNDO'}
 
+    @classmethod
+    def poll(cls, context):
+        return bool(_targets(context, bound=True))
+
     def execute(self, context):
-        obj = context.object
-        method = obj.skinkit.method
-        try:
-            binding.plan(obj, rebinding=True)
-        except BindError as e:
-            self.report({'ERROR'}, str(e))
-            return {'CANCELLED'}  # the old binding stays as it was
-        runtime.forget(obj)
-        binding.unbind(obj)
-        binding.bind(obj)
-        obj.skinkit.method = method
-        runtime.request_update(obj)
-        self.report({'INFO'}, "Rebound '%s'" % obj.name)
-        return {'FINISHED'}
+        done, failed = [], []
+        for obj in _targets(context, bound=True):
+            method = obj.skinkit.method
+            try:
+                binding.plan(obj, rebinding=True)
+            except BindError as e:
+                failed.append((obj, str(e)))  # the old binding stays as it was
+                continue
+            runtime.forget(obj)
+            binding.unbind(obj)
+            binding.bind(obj)
+            obj.skinkit.method = method
+            runtime.request_update(obj)
+            done.append(obj)
+        return _report_all(self, done, failed, "Rebound")
 
 
 CLASSES = (SKINKIT_OT_bind, SKINKIT_OT_unbind, SKINKIT_OT_rebind)
-
 
 register, unregister = bpy.utils.register_classes_factory(CLASSES)
