@@ -114,8 +114,11 @@ def merge_actions(arm_obj):
     ad.action = merged
     for path, index, group, keys in sorted(curves, key=lambda c: (c[0], c[1])):
         if hasattr(merged, "fcurve_ensure_for_datablock"):  # 4.4+
-            fc = merged.fcurve_ensure_for_datablock(arm_obj, path, index=index,
-                                                    group_name=group)
+            try:  # group_name is 5.0+
+                fc = merged.fcurve_ensure_for_datablock(arm_obj, path, index=index,
+                                                        group_name=group)
+            except TypeError:
+                fc = merged.fcurve_ensure_for_datablock(arm_obj, path, index=index)
         else:
             fc = merged.fcurves.new(path, index=index, action_group=group)
         fc.keyframe_points.add(len(keys))
@@ -138,7 +141,10 @@ def main():
     new_objects = import_gltf(SOURCE)
 
     arms = [o for o in new_objects if o.type == 'ARMATURE']
-    meshes = [o for o in new_objects if o.type == 'MESH']
+    # Skinned meshes only: newer importers (4.x) also add an "Icosphere" mesh
+    # used as the bones' custom display shape.
+    meshes = [o for o in new_objects if o.type == 'MESH'
+              and any(m.type == 'ARMATURE' for m in o.modifiers)]
     if len(arms) != 1 or len(meshes) != 1:
         raise RuntimeError("expected one armature and one mesh, got %r"
                            % [(o.name, o.type) for o in new_objects])

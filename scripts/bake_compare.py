@@ -75,7 +75,7 @@ def main():
     print("SkinKit bake: %s, frames %d-%d" % (bpy.data.filepath or "(unsaved)", a, b))
 
     for obj in objects:
-        src = bake.BakeSource(obj)
+        src = bake.bake_source(obj)
         rest = np.empty((len(obj.data.vertices), 3), dtype=np.float32)
         obj.data.vertices.foreach_get("co", rest.reshape(-1))
         tris = triangles(obj)
@@ -83,7 +83,7 @@ def main():
         rest_volume = measure.volume(rest, tris) if closed else None
         diag = float(np.linalg.norm(rest.max(0) - rest.min(0)))
         print("\n%s: %d vertices, %d bones, %d influences/vertex max, bbox diagonal %.4g"
-              % (obj.name, src.skin.num_vertices, src.skin.num_bones,
+              % (obj.name, src.num_vertices, len(src.bone_names),
                  src.skin.influences_per_vertex, diag))
         print("%6s %12s %12s %14s %14s" % ("frame", "LBS vol %", "DQS vol %", "max |L-D| %",
                                            "mean |L-D| %"))

@@ -22,7 +22,7 @@ def test_bake_matches_armature_modifier_and_restores_modifiers():
     frames = [1, 9, 17, 30]
     truth = harness.armature_modifier_truth(obj, True, frames)
     shown = [m.show_viewport for m in obj.modifiers]
-    src = bake.BakeSource(obj)
+    src = bake.bake_source(obj)
     got = {f: out[(obj.name, "DQS")].copy() for f, out in bake.deform_frames([src], frames, ["DQS"])}
     src.close()
     assert [m.show_viewport for m in obj.modifiers] == shown
@@ -36,9 +36,9 @@ def test_pc2_loads_in_mesh_cache_modifier():
     obj = bpy.data.objects["Tube"]
     frames = list(range(1, 25))
     path = os.path.join(os.path.dirname(harness.temp_blend("x")), "tube.pc2")
-    src = bake.BakeSource(obj)
+    src = bake.bake_source(obj)
     baked = {}
-    with point_cache.PC2Writer(path, src.skin.num_vertices, frames[0]) as w:
+    with point_cache.PC2Writer(path, src.num_vertices, frames[0]) as w:
         for f, out in bake.deform_frames([src], frames, ["LBS"]):
             w.write(out[(obj.name, "LBS")])
             baked[f] = out[(obj.name, "LBS")].copy()

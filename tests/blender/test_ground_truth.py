@@ -12,7 +12,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-FIXTURES = ["01_bend_tube", "02_twist_forearm", "03_humanoid", "04_messy_rig"]
+FIXTURES = ["01_bend_tube", "02_twist_forearm", "03_humanoid", "04_messy_rig", "05_real_character"]
 TOLERANCE = {"LBS": 1e-5, "DQS": 1e-4}
 
 
@@ -57,6 +57,12 @@ def test_humanoid():
 
 def test_messy_rig():
     check_fixture("04_messy_rig")
+
+
+def test_real_character():
+    # Khronos' RiggedFigure (CC BY 4.0, Cesium), imported from glTF with its
+    # artist-painted weights and its own animation.
+    check_fixture("05_real_character")
 
 
 harness.run(globals())

@@ -72,7 +72,7 @@ def test_bake_skins_the_shape_keyed_mesh():
     obj = tube_with_shape_keys()
     frames = [1, 12, 24]
     truth = harness.armature_modifier_truth(obj, False, frames)
-    src = bake.BakeSource(obj)
+    src = bake.bake_source(obj)
     got = {f: out[(obj.name, "LBS")].copy() for f, out in bake.deform_frames([src], frames, ["LBS"])}
     src.close()
     for f in frames:

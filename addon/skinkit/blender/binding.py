@@ -11,26 +11,15 @@ import hashlib
 import bpy
 import numpy as np
 
-from .. import core, native
 from . import compat
+from .source import BindError, DeformSource
 
 NODE_GROUP = "SkinKit Deform"
 ATTRIBUTE = "skinkit_offset"
 MODIFIER = "SkinKit"
 
 
-class BindError(Exception):
-    """A problem the user can fix; the message says what and how."""
-
-
 # --- reading ---------------------------------------------------------------
-
-def rest_positions(mesh):
-    """(V,3) float32 rest positions, mesh object space (never modified)."""
-    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-    mesh.vertices.foreach_get("co", co)
-    return co.reshape(-1, 3)
-
 
 def topology_counts(mesh):
     return (len(mesh.vertices), len(mesh.edges), len(mesh.loops), len(mesh.polygons))
@@ -64,81 +53,28 @@ def deform_bone_names(obj, arm_obj):
     return [b.name for b in arm_obj.data.bones if b.use_deform and b.name in groups]
 
 
-def bbone_names(arm_obj, bone_names):
-    """Bound bones with B-Bone segments: Blender's modifier bends vertices along
-    their segments; SkinKit deforms them as single bones for now."""
-    bones = arm_obj.data.bones
-    return [n for n in bone_names if n in bones and bones[n].bbone_segments > 1]
-
-
 def limitations(obj):
     """What makes SkinKit's result differ from the Armature modifier on this
     binding, as sentences for the panel and the bind report ([] if nothing)."""
     s = obj.skinkit
     notes = []
     if s.armature is not None:
-        bb = bbone_names(s.armature, [b.name for b in s.bones])
-        if bb:
-            notes.append("%d bound bone(s) use B-Bone segments (e.g. '%s'); SkinKit deforms "
-                         "them as plain bones, so the result differs from the Armature modifier "
-                         "there" % (len(bb), bb[0]))
+        bones = s.armature.data.bones
+        bound = [bones[b.name] for b in s.bones if b.name in bones]
+        curved = [b.name for b in bound
+                  if b.bbone_segments > 1 and getattr(b, "bbone_mapping_mode", 'STRAIGHT') != 'STRAIGHT']
+        if curved:
+            notes.append("%d B-Bone(s) use Curved vertex mapping (e.g. '%s'); SkinKit maps "
+                         "vertices to segments straight along the bone" % (len(curved), curved[0]))
+        enveloped = [b.name for b in bound if b.use_envelope_multiply]
+        if enveloped:
+            notes.append("%d bone(s) multiply their vertex group by the envelope (e.g. '%s'), "
+                         "which SkinKit ignores" % (len(enveloped), enveloped[0]))
     keys = obj.data.shape_keys
     if keys is not None and not keys.use_relative:
         notes.append("the mesh has absolute shape keys, which SkinKit does not evaluate; it "
                      "skins the basis shape")
     return notes
-
-
-def read_influences(obj, bone_names):
-    """CSR influences (offsets (V+1,), bones (nnz,), weights (nnz,)) from the
-    vertex groups named in bone_names; other groups are skipped."""
-    slot_of_group = {}
-    for slot, name in enumerate(bone_names):
-        group = obj.vertex_groups.get(name)
-        if group is None:
-            raise BindError("Vertex group '%s' is missing: its bone's group was renamed or "
-                            "deleted. Press Rebind." % name)
-        slot_of_group[group.index] = slot
-    mesh = obj.data
-    offsets = np.zeros(len(mesh.vertices) + 1, dtype=np.int32)
-    bones, weights = [], []
-    get = slot_of_group.get
-    for v in mesh.vertices:
-        for g in v.groups:
-            slot = get(g.group)
-            if slot is not None:
-                bones.append(slot)
-                weights.append(g.weight)
-        offsets[v.index + 1] = len(bones)
-    bones = np.asarray(bones, dtype=np.int32)
-    weights = np.asarray(weights, dtype=np.float32)
-    bad = np.flatnonzero(~np.isfinite(weights) | (weights < 0))
-    if bad.size:
-        entry = int(bad[0])
-        vertex = int(np.searchsorted(offsets, entry, side="right") - 1)
-        raise BindError("Vertex %d has an invalid weight (%r) in group '%s'; fix the weights "
-                        "and press Rebind" % (vertex, float(weights[entry]),
-                                              bone_names[bones[entry]]))
-    return offsets, bones, weights
-
-
-def bind_matrices(arm_obj, bone_names):
-    """(B,4,4) float64 rest matrices of the bones, armature space."""
-    bones = arm_obj.data.bones
-    out = np.empty((len(bone_names), 4, 4), dtype=np.float64)
-    for i, name in enumerate(bone_names):
-        out[i] = np.array(bones[name].matrix_local, dtype=np.float64)
-    return out
-
-
-def build_skin(obj, arm_obj, bone_names, max_influences):
-    """The native skin for obj's current rest shape and weights."""
-    offsets, bones, weights = read_influences(obj, bone_names)
-    try:
-        return core.Skin(rest_positions(obj.data), bind_matrices(arm_obj, bone_names), offsets,
-                         bones, weights, max_influences=max_influences)
-    except (ValueError, MemoryError, native.SkinKitError) as e:
-        raise BindError("Cannot bind '%s': %s" % (obj.name, e)) from None
 
 
 # --- the modifier stack ----------------------------------------------------
@@ -212,7 +148,8 @@ def plan(obj, rebinding=False):
     if not names:
         raise BindError("No vertex group of '%s' matches a deform bone of '%s'"
                         % (obj.name, mod.object.name))
-    build_skin(obj, mod.object, names, s.max_influences).close()  # weights, matrices
+    # Reads and checks weights, bones and matrices before anything changes.
+    DeformSource(obj, mod.object, names, s.max_influences, bpy.context.evaluated_depsgraph_get()).close()
     return mod, names
 
 

@@ -15,8 +15,7 @@ import bpy
 import numpy as np
 
 from . import binding, compat
-from .binding import BindError
-from .shape_keys import ShapeKeyRest
+from .source import BindError, DeformSource
 
 
 def _topology_changed(obj, bound_vertices):
@@ -28,37 +27,33 @@ def _topology_changed(obj, bound_vertices):
 class _Cache:
     """Bind-time data of one object; valid while its mesh, mode and binding stay."""
 
-    def __init__(self, obj):
+    def __init__(self, obj, depsgraph):
         s = obj.skinkit
         self.mode = obj.mode
         self.mesh = obj.data
         self.failure = None
-        self.skin = None
+        self.source = None
         self.last_state = None
         mesh = obj.data
         self.counts = binding.topology_counts(mesh)
         if len(mesh.vertices) != s.vertex_count or binding.topology_signature(mesh) != s.topology:
             self.failure = _topology_changed(obj, s.vertex_count)
             return
-        arm_obj = s.armature
-        if arm_obj is None:
+        if s.armature is None:
             self.failure = "The armature of '%s' is missing; Unbind, or Rebind to another armature" % obj.name
             return
-        self.bone_names = [b.name for b in s.bones]
         try:
-            self.skin = binding.build_skin(obj, arm_obj, self.bone_names, s.max_influences)
+            self.source = DeformSource(obj, s.armature, [b.name for b in s.bones], s.max_influences,
+                                       depsgraph)
         except BindError as e:
             self.failure = str(e)
             return
-        self.out = np.empty((self.skin.num_vertices, 3), dtype=np.float32)
-        shape = ShapeKeyRest(obj)
-        self.shape = shape if shape.present and shape.supported else None
-        self.pose_index = None  # built on first update from the armature's pose bones
+        self.out = np.empty((self.source.num_vertices, 3), dtype=np.float32)
 
     def close(self):
-        if self.skin is not None:
-            self.skin.close()
-            self.skin = None
+        if self.source is not None:
+            self.source.close()
+            self.source = None
 
 
 suspended = False  # True while a bake drives the frames itself
@@ -99,29 +94,6 @@ def _to_rest(obj, cache):
         cache.last_state = None
 
 
-def _pose_lookup(cache, arm_obj):
-    """Indices of the bound bones in arm_obj.pose.bones; raises BindError if one is gone."""
-    pose_bones = arm_obj.pose.bones
-    index = {pb.name: i for i, pb in enumerate(pose_bones)}
-    missing = [n for n in cache.bone_names if n not in index]
-    if missing:
-        raise BindError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
-                        "Rebind to bind the current bones, or undo." % (missing[0], arm_obj.name))
-    cache.pose_index = np.array([index[n] for n in cache.bone_names], dtype=np.intp)
-    cache.pose_count = len(pose_bones)
-    cache.pose_buffer = np.empty(len(pose_bones) * 16, dtype=np.float32)
-
-
-def _bones_unchanged(cache, arm_obj):
-    pose_bones = arm_obj.pose.bones
-    if len(pose_bones) != cache.pose_count:
-        return False
-    for i, name in zip(cache.pose_index, cache.bone_names):
-        if pose_bones[int(i)].name != name:
-            return False
-    return True
-
-
 def update_object(obj, depsgraph, scene=None):
     """Deforms obj for the current pose if anything it depends on changed."""
     s = obj.skinkit
@@ -137,7 +109,7 @@ def update_object(obj, depsgraph, scene=None):
         cache = None
     try:
         if cache is None:
-            cache = _caches[obj.name] = _Cache(obj)
+            cache = _caches[obj.name] = _Cache(obj, depsgraph)
         if cache.failure:
             _report(obj, cache.failure)
             if obj.data.attributes.get(binding.ATTRIBUTE) is not None:
@@ -166,29 +138,16 @@ def _deform(obj, cache, depsgraph, scene):
     if arm_obj is None or scene.objects.get(arm_obj.name) != arm_obj:
         raise BindError("The armature of '%s' is missing from the scene (deleted?). Restore it, "
                         "or Unbind." % obj.name)
-    if cache.pose_index is None or not _bones_unchanged(cache, arm_obj):
-        _pose_lookup(cache, arm_obj)
-
-    arm_eval = arm_obj.evaluated_get(depsgraph)
-    obj_eval = obj.evaluated_get(depsgraph)
-    arm_eval.pose.bones.foreach_get("matrix", cache.pose_buffer)
-    # foreach_get yields column-major matrices: transpose to row-major.
-    pose = cache.pose_buffer.reshape(-1, 4, 4).transpose(0, 2, 1)[cache.pose_index]
-    object_to_armature = (np.array(arm_eval.matrix_world.inverted_safe(), dtype=np.float64)
-                          @ np.array(obj_eval.matrix_world, dtype=np.float64))
-    shape_state = cache.shape.state(obj) if cache.shape is not None else None
-    state = (s.method, pose.tobytes(), object_to_armature.tobytes(),
+    source = cache.source
+    source.check_bones()
+    inputs = source.frame_inputs(depsgraph)
+    pose, to_armature, shape_state = inputs
+    state = (s.method, pose.tobytes(), to_armature.tobytes(),
              None if shape_state is None else (shape_state[0].tobytes(), shape_state[1]))
     attr = mesh.attributes.get(binding.ATTRIBUTE)
     if state == cache.last_state and attr is not None:
         return
-    rest = cache.shape.rest(shape_state) if shape_state is not None else None
-    try:
-        armature_to_object = np.linalg.inv(object_to_armature)
-    except np.linalg.LinAlgError:
-        raise BindError("'%s' or its armature has a zero scale" % obj.name) from None
-    cache.skin.deform(s.method, pose, object_to_armature, armature_to_object, offsets=True,
-                      out=cache.out, rest_positions=rest)
+    source.deform(s.method, inputs, cache.out, offsets=True)
     if attr is None:
         attr = compat.float_vector_attribute(mesh, binding.ATTRIBUTE)
     attr.data.foreach_set("vector", cache.out.reshape(-1))

@@ -1,0 +1,155 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""DeformSource: one mesh's native skin and everything that feeds it per
+frame, shared by the live deformer (runtime.py) and the bake (bake.py).
+
+Built once (bind time: rest shape, vertex-group weights, bone slots, shape
+key deltas); per frame it gathers the pose from the evaluated armature and
+the object-to-armature transform, and deforms.
+"""
+
+import numpy as np
+
+from .. import core, native
+from .bone_slots import BoneSlots
+from .shape_keys import ShapeKeyRest
+
+
+class BindError(Exception):
+    """A problem the user can fix; the message says what and how."""
+
+
+def rest_positions(mesh):
+    """(V,3) float32 rest positions, mesh object space (never modified)."""
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3)
+
+
+def read_influences(obj, bone_names):
+    """CSR influences (offsets (V+1,), bones (nnz,), weights (nnz,)) from the
+    vertex groups named in bone_names; other groups are skipped."""
+    slot_of_group = {}
+    for slot, name in enumerate(bone_names):
+        group = obj.vertex_groups.get(name)
+        if group is None:
+            raise BindError("Vertex group '%s' is missing: its bone's group was renamed or "
+                            "deleted. Press Rebind." % name)
+        slot_of_group[group.index] = slot
+    mesh = obj.data
+    offsets = np.zeros(len(mesh.vertices) + 1, dtype=np.int32)
+    bones, weights = [], []
+    get = slot_of_group.get
+    for v in mesh.vertices:
+        for g in v.groups:
+            slot = get(g.group)
+            if slot is not None:
+                bones.append(slot)
+                weights.append(g.weight)
+        offsets[v.index + 1] = len(bones)
+    bones = np.asarray(bones, dtype=np.int32)
+    weights = np.asarray(weights, dtype=np.float32)
+    bad = np.flatnonzero(~np.isfinite(weights) | (weights < 0))
+    if bad.size:
+        entry = int(bad[0])
+        vertex = int(np.searchsorted(offsets, entry, side="right") - 1)
+        raise BindError("Vertex %d has an invalid weight (%r) in group '%s'; fix the weights "
+                        "and press Rebind" % (vertex, float(weights[entry]),
+                                              bone_names[bones[entry]]))
+    return offsets, bones, weights
+
+
+def object_to_armature(obj_eval, arm_eval):
+    """Blender's premat: armature.matrix_world^-1 @ mesh.matrix_world, float64."""
+    return (np.array(arm_eval.matrix_world.inverted_safe(), dtype=np.float64)
+            @ np.array(obj_eval.matrix_world, dtype=np.float64))
+
+
+class DeformSource:
+    """obj deformed by the bones bone_names of arm_obj. Raises BindError."""
+
+    def __init__(self, obj, arm_obj, bone_names, max_influences, depsgraph):
+        self.obj = obj
+        self.armature = arm_obj
+        self.bone_names = list(bone_names)
+        self.max_influences = max_influences
+        self.rest = rest_positions(obj.data)
+        self.influences = read_influences(obj, self.bone_names)
+        self.slots = BoneSlots(arm_obj, self.bone_names)
+        shape = ShapeKeyRest(obj)
+        self.shape = shape if shape.present and shape.supported else None
+        self.skin = None
+        self.bound_object_to_armature = None
+        self._lookup_pose_bones()
+        arm_eval = arm_obj.evaluated_get(depsgraph)
+        self._bind(arm_eval, object_to_armature(obj.evaluated_get(depsgraph), arm_eval))
+
+    @property
+    def num_vertices(self):
+        return len(self.rest)
+
+    def _bind(self, arm_eval, to_armature):
+        """(Re)creates the native skin; B-Bone splits depend on to_armature."""
+        positions_armature = self.rest @ to_armature[:3, :3].T + to_armature[:3, 3]
+        offsets, bones, weights = self.slots.split_influences(
+            self.armature, *self.influences, positions_armature)
+        try:
+            skin = core.Skin(self.rest, self.slots.bind_matrices(arm_eval), offsets, bones,
+                             weights, max_influences=self.max_influences)
+        except (ValueError, MemoryError, native.SkinKitError) as e:
+            raise BindError("Cannot bind '%s': %s" % (self.obj.name, e)) from None
+        self.close()
+        self.skin = skin
+        self.bound_object_to_armature = to_armature
+
+    def _lookup_pose_bones(self):
+        """Indices of the bound bones in the armature's pose bones."""
+        pose_bones = self.armature.pose.bones
+        index = {pb.name: i for i, pb in enumerate(pose_bones)}
+        missing = [n for n in self.bone_names if n not in index]
+        if missing:
+            raise BindError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
+                            "Rebind to bind the current bones, or undo."
+                            % (missing[0], self.armature.name))
+        self.pose_index = np.array([index[n] for n in self.bone_names], dtype=np.intp)
+        self.pose_buffer = np.empty(len(pose_bones) * 16, dtype=np.float32)
+
+    def check_bones(self):
+        """Raises BindError if a bound bone was renamed or deleted since binding
+        (looked up again if only the order changed). B Python lookups."""
+        pose_bones = self.armature.pose.bones
+        if len(pose_bones) * 16 == len(self.pose_buffer) and all(
+                pose_bones[int(i)].name == n for i, n in zip(self.pose_index, self.bone_names)):
+            return
+        self._lookup_pose_bones()
+
+    def frame_inputs(self, depsgraph):
+        """This frame's (slot pose (S,4,4), object_to_armature (4,4), shape-key
+        state or None): everything the deformation depends on."""
+        arm_eval = self.armature.evaluated_get(depsgraph)
+        arm_eval.pose.bones.foreach_get("matrix", self.pose_buffer)
+        # foreach_get yields column-major matrices: transpose to row-major.
+        bone_pose = self.pose_buffer.reshape(-1, 4, 4).transpose(0, 2, 1)[self.pose_index]
+        pose = self.slots.pose_matrices(arm_eval, bone_pose.astype(np.float64))
+        to_armature = object_to_armature(self.obj.evaluated_get(depsgraph), arm_eval)
+        if self.slots.has_bbones and not np.allclose(to_armature, self.bound_object_to_armature,
+                                                     rtol=0.0, atol=1e-7):
+            self._bind(arm_eval, to_armature)  # B-Bone splits follow the mesh's position
+        shape_state = self.shape.state(self.obj) if self.shape is not None else None
+        return pose, to_armature, shape_state
+
+    def deform(self, method, inputs, out, offsets=False):
+        """Deforms into out ((V,3) float32) from frame_inputs()."""
+        pose, to_armature, shape_state = inputs
+        try:
+            from_armature = np.linalg.inv(to_armature)
+        except np.linalg.LinAlgError:
+            raise BindError("'%s' or its armature has a zero scale" % self.obj.name) from None
+        rest = self.shape.rest(shape_state) if shape_state is not None else None
+        self.skin.deform(method, pose, to_armature, from_armature, offsets=offsets, out=out,
+                         rest_positions=rest)
+        return out
+
+    def close(self):
+        if self.skin is not None:
+            self.skin.close()
+            self.skin = None
