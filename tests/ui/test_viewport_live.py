@@ -5,7 +5,8 @@ tests/ui/run_ui_test.sh; exits non-zero on failure.
 
 Checks: the SkinKit panel draws without error, binding works from the window,
 the viewport shows the mesh deformed at a bent frame (pixels change against
-the rest frame), and switching to DQS changes the picture again.
+the rest frame), switching to DQS changes the picture again, and undo/redo
+of the bind restore the stack and the live deformer.
 """
 
 import os
@@ -96,8 +97,14 @@ def _step():
     if n == 3:
         check(state["draws"] > 0, "the SkinKit panel was not drawn in the Modifier tab")
         screenshot("rest")
+        with bpy.context.temp_override(window=win):
+            bpy.ops.ed.undo_push(message="Before bind")
         with bpy.context.temp_override(window=win, object=obj, active_object=obj):
             check(bpy.ops.skinkit.bind() == {'FINISHED'}, "bind from the window failed")
+        # An operator run from a script does not push its own undo step (a click
+        # does); push it as the button would.
+        with bpy.context.temp_override(window=win):
+            bpy.ops.ed.undo_push(message="Bind")
         scene.frame_set(1)
         return 0.5
     if n == 4:
@@ -121,6 +128,30 @@ def _step():
         print("viewport change: bind %.4f, bend %.4f, LBS->DQS %.4f" % (
             changed_fraction("rest", "bound_frame1"), changed_fraction("bound_frame1", "lbs_frame24"),
             changed_fraction("lbs_frame24", "dqs_frame24")))
+        # Undo the bind in the real window: the stack is as before, the
+        # Armature modifier deforms again; redo binds again, live.
+        with bpy.context.temp_override(window=win):
+            bpy.ops.ed.undo()
+        return 0.5
+    if n == 7:
+        obj = bpy.data.objects["Tube"]  # undo reloads data: look the object up again
+        mods = [(m.type, m.show_viewport) for m in obj.modifiers]
+        check(not obj.skinkit.bound, "undo did not undo the bind")
+        check(mods == [('ARMATURE', True)], "undo left the modifier stack as %r" % mods)
+        with bpy.context.temp_override(window=win):
+            bpy.ops.ed.redo()
+        bpy.context.scene.frame_set(12)  # undo/redo replace the scene too
+        return 0.5
+    if n == 8:
+        obj = bpy.data.objects["Tube"]
+        check(obj.skinkit.bound, "redo did not bind again")
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        mesh = obj.evaluated_get(depsgraph).data
+        co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+        mesh.vertices.foreach_get("co", co)
+        rest = np.empty_like(co)
+        obj.data.vertices.foreach_get("co", rest)
+        check(np.abs(co - rest).max() > 0.3, "after redo the deformer does not follow the frame")
         finish()
     return None
 

@@ -80,7 +80,7 @@ class BoneSlots:
             b = arm_obj.data.bones[name]
             inv = np.linalg.inv(_matrix(b.matrix_local))
             y = positions_armature[vertex[rows]] @ inv[1, :3] + inv[1, 3]
-            along[rows] = np.clip(y / b.length, 0.0, 1.0)
+            along[rows] = np.clip(y / max(b.length, 1e-12), 0.0, 1.0)
         pre_blend = along * segments
         index = np.clip(np.floor(pre_blend), 0, segments).astype(np.int64)
         blend = np.clip(pre_blend - index, 0.0, 1.0)

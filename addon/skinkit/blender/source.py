@@ -7,6 +7,9 @@ key deltas); per frame it gathers the pose from the evaluated armature and
 the object-to-armature transform, and deforms.
 """
 
+import contextlib
+
+import bpy
 import numpy as np
 
 from .. import core, native
@@ -25,6 +28,21 @@ def rest_positions(mesh):
     return co.reshape(-1, 3)
 
 
+@contextlib.contextmanager
+def _progress(total):
+    """The window manager's progress indicator (cursor counter) for long reads;
+    a no-op without a window, as in background mode."""
+    wm = getattr(bpy.context, "window_manager", None)
+    if wm is None or not wm.windows or total < 100000:
+        yield lambda done: None
+        return
+    wm.progress_begin(0, total)
+    try:
+        yield wm.progress_update
+    finally:
+        wm.progress_end()
+
+
 def read_influences(obj, bone_names):
     """CSR influences (offsets (V+1,), bones (nnz,), weights (nnz,)) from the
     vertex groups named in bone_names; other groups are skipped."""
@@ -39,13 +57,16 @@ def read_influences(obj, bone_names):
     offsets = np.zeros(len(mesh.vertices) + 1, dtype=np.int32)
     bones, weights = [], []
     get = slot_of_group.get
-    for v in mesh.vertices:
-        for g in v.groups:
-            slot = get(g.group)
-            if slot is not None:
-                bones.append(slot)
-                weights.append(g.weight)
-        offsets[v.index + 1] = len(bones)
+    with _progress(len(mesh.vertices)) as step:
+        for v in mesh.vertices:
+            for g in v.groups:
+                slot = get(g.group)
+                if slot is not None:
+                    bones.append(slot)
+                    weights.append(g.weight)
+            offsets[v.index + 1] = len(bones)
+            if not v.index & 0xFFFF:
+                step(v.index)
     bones = np.asarray(bones, dtype=np.int32)
     weights = np.asarray(weights, dtype=np.float32)
     bad = np.flatnonzero(~np.isfinite(weights) | (weights < 0))
