@@ -196,6 +196,23 @@ def test_bind_acts_on_every_selected_mesh():
     assert not first.skinkit.bound and not second.skinkit.bound
 
 
+def test_weights_painted_while_bound_are_picked_up_on_leaving_weight_paint():
+    obj, arm = open_tube()
+    harness.bind(obj)
+    bpy.context.scene.frame_set(24)
+    before = harness.evaluated_positions(obj)
+    bpy.ops.object.mode_set(mode='WEIGHT_PAINT')
+    lower = obj.vertex_groups["Lower"]
+    lower.add(list(range(len(obj.data.vertices))), 1.0, 'REPLACE')  # "paint" everything
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.view_layer.update()
+    after = harness.evaluated_positions(obj)
+    assert np.abs(after - before).max() > 0.1
+    obj.modifiers[obj.skinkit.deformer_modifier].show_viewport = False
+    obj.modifiers[obj.skinkit.armature_modifier].show_viewport = True
+    np.testing.assert_allclose(after, harness.evaluated_positions(obj), atol=1e-5)
+
+
 def test_packaged_zip_has_the_addon_and_library_under_skinkit():
     import zipfile
     build = os.environ.get("BLENDER_USER_SCRIPTS")
