@@ -129,9 +129,9 @@ int32_t skinkit_local_to_model(int32_t num_bones, const int32_t* parents, const 
     skinkit::validate_parents(parents, num_bones);
     std::vector<int32_t> p(parents, parents + num_bones);
     std::vector<glm::dmat4> l(num_bones), m(num_bones);
-    for (int32_t i = 0; i < num_bones; ++i) l[i] = skinkit::load_row_major(local + 16 * i);
+    for (size_t i = 0; i < p.size(); ++i) l[i] = skinkit::load_row_major(local + 16 * i);
     skinkit::local_to_model(p, l.data(), m.data());
-    for (int32_t i = 0; i < num_bones; ++i) skinkit::store_row_major(m[i], out_model + 16 * i);
+    for (size_t i = 0; i < p.size(); ++i) skinkit::store_row_major(m[i], out_model + 16 * i);
   });
 }
 
@@ -142,16 +142,16 @@ int32_t skinkit_skinning_matrices(int32_t num_bones, const double* pose_model,
     if (num_bones == 0) return;
     require(pose_model && rest_model && out, "skinning_matrices: null pointer");
     std::vector<glm::dmat4> pose(num_bones), inv(num_bones), s(num_bones);
-    for (int32_t i = 0; i < num_bones; ++i) {
+    for (size_t i = 0; i < size_t(num_bones); ++i) {
       pose[i] = skinkit::load_row_major(pose_model + 16 * i);
       const glm::dmat4 rest = skinkit::load_row_major(rest_model + 16 * i);
-      if (!skinkit::is_finite(rest) || glm::determinant(rest) == 0.0)
+      if (!skinkit::is_invertible(rest))
         throw skinkit::InvalidArgument("rest_matrices[" + std::to_string(i) +
                                        "] is singular or not finite");
       inv[i] = glm::inverse(rest);
     }
     skinkit::skinning_matrices(num_bones, pose.data(), inv.data(), s.data());
-    for (int32_t i = 0; i < num_bones; ++i) skinkit::store_row_major(s[i], out + 16 * i);
+    for (size_t i = 0; i < size_t(num_bones); ++i) skinkit::store_row_major(s[i], out + 16 * i);
   });
 }
 

@@ -29,8 +29,7 @@ Affine3f to_affine3f(const glm::dmat4& m) {
 glm::dmat4 load_space(const double* m16, const char* name) {
   if (!m16) return glm::dmat4(1.0);
   const glm::dmat4 m = load_row_major(m16);
-  if (!is_finite(m) || glm::determinant(m) == 0.0)
-    throw InvalidArgument(std::string(name) + " is singular or not finite");
+  if (!is_invertible(m)) throw InvalidArgument(std::string(name) + " is singular or not finite");
   return m;
 }
 
@@ -44,7 +43,8 @@ bool is_finite(const DualQuatf& q) {
 
 BoundSkin::BoundSkin(const BindDesc& desc) {
   if (desc.num_vertices < 0) throw InvalidArgument("rest_positions: negative vertex count");
-  if (desc.num_bones < 0) throw InvalidArgument("bind_matrices: negative bone count");
+  if (desc.num_bones < 0 || desc.num_bones > (1 << 24))
+    throw InvalidArgument("bind_matrices: bone count must be in [0, 16777216]");
   if (desc.num_vertices > 0 && !desc.rest_positions)
     throw InvalidArgument("rest_positions: null pointer");
   if (desc.num_bones > 0 && !desc.bind_matrices)
@@ -65,7 +65,7 @@ BoundSkin::BoundSkin(const BindDesc& desc) {
   inverse_bind_.resize(num_bones_);
   for (int32_t i = 0; i < num_bones_; ++i) {
     const glm::dmat4 m = load_row_major(desc.bind_matrices + 16 * static_cast<size_t>(i));
-    if (!is_finite(m) || std::abs(glm::determinant(m)) < 1e-300)
+    if (!is_invertible(m))
       throw InvalidArgument("bind_matrices[" + std::to_string(i) +
                             "] is singular or not finite (zero-length or zero-scale bone?)");
     inverse_bind_[i] = glm::inverse(m);

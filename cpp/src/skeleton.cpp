@@ -29,6 +29,10 @@ bool is_finite(const glm::dmat4& m) {
   return true;
 }
 
+bool is_invertible(const glm::dmat4& m) {
+  return is_finite(m) && std::isnormal(glm::determinant(m));
+}
+
 void validate_parents(const int32_t* parents, int32_t num_bones) {
   for (int32_t i = 0; i < num_bones; ++i)
     if (parents[i] < -1 || parents[i] >= i)
@@ -44,7 +48,7 @@ void Skeleton::validate() const {
                           std::to_string(rest_model.size()));
   validate_parents(parents.data(), num_bones());
   for (size_t i = 0; i < parents.size(); ++i) {
-    if (!is_finite(rest_model[i]) || glm::determinant(rest_model[i]) == 0.0)
+    if (!is_invertible(rest_model[i]))
       throw InvalidArgument("rest_matrices[" + std::to_string(i) +
                             "] is singular or not finite (zero-length bone?)");
   }

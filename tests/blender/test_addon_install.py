@@ -25,6 +25,10 @@ obj = bpy.data.objects["Tube"]
 bpy.context.view_layer.objects.active = obj
 assert bpy.ops.skinkit.bind() == {'FINISHED'}
 bpy.context.scene.frame_set(20)
+import numpy as np
+mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+co = np.array([v.co for v in mesh.vertices]); rest = np.array([v.co for v in obj.data.vertices])
+assert np.abs(co - rest).max() > 0.3, "the installed add-on does not deform"
 print("INSTALLED-AND-BOUND", obj.skinkit.bound)
 '''
 

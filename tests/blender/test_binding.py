@@ -213,6 +213,59 @@ def test_weights_painted_while_bound_are_picked_up_on_leaving_weight_paint():
     np.testing.assert_allclose(after, harness.evaluated_positions(obj), atol=1e-5)
 
 
+def test_bind_takes_the_enabled_armature_modifier_and_refuses_two():
+    obj, arm = open_tube()
+    spare = obj.modifiers.new("Spare", 'ARMATURE')
+    spare.object = arm
+    spare.show_viewport = spare.show_render = False
+    compat.move_modifier(obj, "Spare", 0)  # a switched-off one first
+    truth = harness.armature_modifier_truth(obj, False, [20])[20]
+    assert harness.bind(obj) == {'FINISHED'}
+    assert obj.skinkit.armature_modifier == "Armature"
+    bpy.context.scene.frame_set(20)
+    np.testing.assert_allclose(harness.evaluated_positions(obj), truth, atol=1e-5)
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}
+    spare.show_viewport = True
+    try:
+        harness.bind(obj)
+        raise AssertionError("two Armature modifiers on must refuse to bind")
+    except RuntimeError as e:
+        assert "more than one Armature modifier" in str(e), e
+    assert not obj.skinkit.bound
+
+
+def test_failed_rebind_keeps_the_binding():
+    obj, _ = open_tube()
+    harness.bind(obj)
+    before = stack_state(obj)
+    for group in list(obj.vertex_groups):
+        obj.vertex_groups.remove(group)  # nothing left to bind to
+    try:
+        bpy.ops.skinkit.rebind()
+        raise AssertionError("rebind without vertex groups must fail")
+    except RuntimeError as e:
+        assert "No vertex group" in str(e), e
+    assert obj.skinkit.bound and stack_state(obj) == before
+
+
+def test_linked_library_objects_are_refused():
+    harness.open_fixture("01_bend_tube")
+    path = harness.temp_blend("library")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    with bpy.data.libraries.load(path, link=True) as (src, dst):
+        dst.objects = ["Tube", "Armature"]
+    for o in dst.objects:
+        bpy.context.scene.collection.objects.link(o)
+    obj = bpy.data.objects["Tube"]
+    assert obj.library is not None
+    try:
+        harness.bind(obj)
+        raise AssertionError("a linked object must refuse to bind")
+    except RuntimeError as e:
+        assert "linked from a library" in str(e), e
+
+
 def test_packaged_zip_has_the_addon_and_library_under_skinkit():
     import zipfile
     build = os.environ.get("BLENDER_USER_SCRIPTS")

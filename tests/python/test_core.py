@@ -183,3 +183,17 @@ def test_pc2_round_trip(tmp_path):
     with point_cache.PC2Writer(str(tmp_path / "y.pc2"), 7, 1) as w:
         with pytest.raises(ValueError, match="positions"):
             w.write(np.zeros((6, 3)))
+
+
+def test_zero_influences_per_vertex_leaves_every_vertex_at_rest():
+    pos = np.random.default_rng(3).normal(size=(5, 3))
+    out = sk.lbs(pos, np.stack([np.eye(4) * 2.0]), np.zeros((5, 0), np.int32), np.zeros((5, 0)))
+    np.testing.assert_allclose(out, pos, atol=1e-6)
+
+
+def test_rest_positions_may_not_alias_the_output():
+    pos, _, idx, wts = tube()
+    with sk.Skin.from_dense(pos, np.stack([np.eye(4)] * 2), idx, wts) as skin:
+        buf = pos.astype(np.float32)
+        with pytest.raises(ValueError, match="rest_positions"):
+            skin.deform("LBS", np.stack([np.eye(4)] * 2), out=buf, rest_positions=buf)

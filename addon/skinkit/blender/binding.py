@@ -38,11 +38,51 @@ def topology_signature(mesh):
 
 
 def armature_modifier(obj):
-    """The Armature modifier SkinKit takes over: the first one with an armature."""
+    """The Armature modifier SkinKit takes over: the first one with an armature
+    that is on (viewport or render), else the first one with an armature."""
+    with_object = [m for m in obj.modifiers if m.type == 'ARMATURE' and m.object is not None]
+    enabled = [m for m in with_object if m.show_viewport or m.show_render]
+    return (enabled or with_object or [None])[0]
+
+
+def bound_armature_modifier(obj):
+    """The Armature modifier a binding took over (by name, or if it was renamed,
+    the switched-off Armature modifier of the bound armature), or None."""
+    s = obj.skinkit
+    mod = obj.modifiers.get(s.armature_modifier) if s.armature_modifier else None
+    if mod is not None and mod.type == 'ARMATURE':
+        return mod
     for mod in obj.modifiers:
-        if mod.type == 'ARMATURE' and mod.object is not None:
+        if (mod.type == 'ARMATURE' and mod.object == s.armature and not mod.show_viewport
+                and not mod.show_render):
             return mod
     return None
+
+
+def deformer_modifier(obj):
+    """SkinKit's own modifier on obj (by name, or by its node group if renamed), or None."""
+    s = obj.skinkit
+    mod = obj.modifiers.get(s.deformer_modifier) if s.deformer_modifier else None
+    if mod is not None and mod.type == 'NODES' and mod.node_group is not None \
+            and mod.node_group.name == NODE_GROUP:
+        return mod
+    for mod in obj.modifiers:
+        if mod.type == 'NODES' and mod.node_group is not None and mod.node_group.name == NODE_GROUP:
+            return mod
+    return None
+
+
+def armature_signature(arm_obj):
+    """What the binding depends on in the armature's rest data: every bone's
+    rest matrix, Deform flag and B-Bone segment count (not names)."""
+    bones = arm_obj.data.bones
+    matrices = np.empty(len(bones) * 16, dtype=np.float32)
+    bones.foreach_get("matrix_local", matrices)
+    deform = np.empty(len(bones), dtype=bool)
+    bones.foreach_get("use_deform", deform)
+    segments = np.empty(len(bones), dtype=np.int32)
+    bones.foreach_get("bbone_segments", segments)
+    return matrices.tobytes() + deform.tobytes() + segments.tobytes()
 
 
 def deform_bone_names(obj, arm_obj):
@@ -82,7 +122,8 @@ def limitations(obj):
 def deformer_node_group():
     """The shared node group: Set Position offset by the point attribute that
     SkinKit writes. A missing attribute reads as zero, so the mesh shows its
-    rest shape whenever SkinKit is not writing (an error, or no add-on)."""
+    rest shape when SkinKit removes the attribute (on an error). Opened
+    without the add-on, the file shows the offsets it was saved with."""
     group = bpy.data.node_groups.get(NODE_GROUP)
     if group is not None and group.bl_idname == 'GeometryNodeTree':
         return group
@@ -112,6 +153,12 @@ def plan(obj, rebinding=False):
     s = obj.skinkit
     if s.bound and not rebinding:
         raise BindError("'%s' is already bound; Unbind or Rebind it" % obj.name)
+    if obj.library is not None or obj.data.library is not None:
+        raise BindError("'%s' is linked from a library file; bind it in its own file (linked "
+                        "data cannot keep a binding)" % obj.name)
+    if getattr(obj, "override_library", None) is not None:
+        raise BindError("'%s' is a library override, which SkinKit does not support yet; bind "
+                        "it in its own file" % obj.name)
     if obj.mode != 'OBJECT':
         raise BindError("Bind in Object Mode")
     mesh = obj.data
@@ -120,12 +167,18 @@ def plan(obj, rebinding=False):
     if mesh.users > 1:
         raise BindError("Mesh '%s' is shared by %d users; make it single-user first "
                         "(Object > Relations > Make Single User)" % (mesh.name, mesh.users))
-    mod = obj.modifiers.get(s.armature_modifier) if rebinding and s.armature_modifier else None
-    if mod is None or mod.type != 'ARMATURE' or mod.object is None:
+    mod = bound_armature_modifier(obj) if rebinding else None
+    if mod is None or mod.object is None:
         mod = armature_modifier(obj)
     if mod is None:
         raise BindError("'%s' has no Armature modifier with an armature; add one first"
                         % obj.name)
+    others = [m.name for m in obj.modifiers if m.type == 'ARMATURE' and m != mod
+              and (m.show_viewport or m.show_render)]
+    if others:
+        raise BindError("'%s' has more than one Armature modifier on ('%s' and '%s'); SkinKit "
+                        "takes over one, so turn the others off or remove them"
+                        % (obj.name, mod.name, others[0]))
     if mod.use_bone_envelopes:
         raise BindError("Armature modifier '%s' uses Bone Envelopes, which SkinKit does not "
                         "support; turn them off" % mod.name)
@@ -149,15 +202,17 @@ def plan(obj, rebinding=False):
         raise BindError("No vertex group of '%s' matches a deform bone of '%s'"
                         % (obj.name, mod.object.name))
     # Reads and checks weights, bones and matrices before anything changes.
-    DeformSource(obj, mod.object, names, s.max_influences, bpy.context.evaluated_depsgraph_get()).close()
+    DeformSource(obj, mod.object, names, s.max_influences,
+                 bpy.context.evaluated_depsgraph_get()).close()
     return mod, names
 
 
-def bind(obj):
+def bind(obj, planned=None):
     """Binds obj to the armature of its Armature modifier: disables (does not
     delete) that modifier and adds SkinKit's deformer after it. Raises
-    BindError, having changed nothing. Returns the bound bone names."""
-    mod, names = plan(obj)
+    BindError, having changed nothing. planned: a (modifier, bone names) that
+    plan() returned for obj just before. Returns the bound bone names."""
+    mod, names = planned or plan(obj)
     s = obj.skinkit
     mesh = obj.data
     s.armature = mod.object
@@ -188,11 +243,11 @@ def unbind(obj):
     """Restores what bind changed: the Armature modifier's state, no SkinKit
     modifier, no SkinKit attribute. Safe on a half-broken binding."""
     s = obj.skinkit
-    deformer = obj.modifiers.get(s.deformer_modifier) if s.deformer_modifier else None
-    if deformer is not None and deformer.type == 'NODES':
+    deformer = deformer_modifier(obj)
+    if deformer is not None:
         obj.modifiers.remove(deformer)
-    mod = obj.modifiers.get(s.armature_modifier) if s.armature_modifier else None
-    if mod is not None and mod.type == 'ARMATURE':
+    mod = bound_armature_modifier(obj)
+    if mod is not None:
         mod.show_viewport = s.saved_show_viewport
         mod.show_render = s.saved_show_render
     if obj.type == 'MESH':

@@ -17,25 +17,28 @@ from . import runtime
 _busy = False
 
 
-def _run(scene, depsgraph):
+def _run(scene, depsgraph, structure):
     global _busy
     if _busy:
         return  # never re-enter (an update triggered by our own update)
     _busy = True
     try:
-        runtime.update_scene(scene, depsgraph)
+        runtime.update_scene(scene, depsgraph, structure)
     finally:
         _busy = False
 
 
 @persistent
 def on_frame_change(scene, depsgraph=None):
-    _run(scene, depsgraph or bpy.context.evaluated_depsgraph_get())
+    # A frame change moves bones; it cannot rename them or edit the rest pose.
+    _run(scene, depsgraph or bpy.context.evaluated_depsgraph_get(), structure=False)
 
 
 @persistent
 def on_depsgraph_update(scene, depsgraph=None):
-    _run(scene, depsgraph or bpy.context.evaluated_depsgraph_get())
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    structure = any(isinstance(u.id, bpy.types.Armature) for u in depsgraph.updates)
+    _run(scene, depsgraph, structure)
 
 
 @persistent
@@ -43,7 +46,7 @@ def on_file_or_undo(*_args):
     runtime.clear()
     scene = bpy.context.scene
     if scene is not None:
-        _run(scene, bpy.context.evaluated_depsgraph_get())
+        _run(scene, bpy.context.evaluated_depsgraph_get(), structure=True)
 
 
 _HANDLERS = (

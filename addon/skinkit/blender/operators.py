@@ -92,13 +92,13 @@ class SKINKIT_OT_rebind(bpy.types.Operator):
         for obj in _targets(context, bound=True):
             method = obj.skinkit.method
             try:
-                binding.plan(obj, rebinding=True)
+                planned = binding.plan(obj, rebinding=True)
             except BindError as e:
                 failed.append((obj, str(e)))  # the old binding stays as it was
                 continue
             runtime.forget(obj)
             binding.unbind(obj)
-            binding.bind(obj)
+            binding.bind(obj, planned)
             obj.skinkit.method = method
             runtime.request_update(obj)
             done.append(obj)

@@ -32,7 +32,7 @@ class SKINKIT_PT_skinning(bpy.types.Panel):
                   icon='ARMATURE_DATA')
         col.label(text="%d bones, %d vertices" % (len(s.bones), s.vertex_count))
         message = runtime.status(obj)
-        mod = obj.modifiers.get(s.armature_modifier)
+        mod = binding.bound_armature_modifier(obj)
         if not message and mod is not None and (mod.show_viewport or mod.show_render):
             message = ("Armature modifier '%s' is on again: the mesh is deformed twice. Turn it "
                        "off, or Unbind." % mod.name)

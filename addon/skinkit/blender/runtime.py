@@ -19,9 +19,28 @@ from .source import BindError, DeformSource
 
 
 def _topology_changed(obj, bound_vertices):
-    return ("The mesh topology of '%s' changed after binding (bound to %d vertices, it has %d "
-            "now). Press Rebind to bind the new mesh, or undo the edit."
-            % (obj.name, bound_vertices, len(obj.data.vertices)))
+    now = len(obj.data.vertices)
+    what = ("bound to %d vertices, it has %d now" % (bound_vertices, now) if now != bound_vertices
+            else "vertices, edges or faces were added, removed or reordered")
+    return ("The mesh topology of '%s' changed after binding (%s). Press Rebind to bind the new "
+            "mesh, or undo the edit." % (obj.name, what))
+
+
+def _effective_bones(obj):
+    """The bound bones that deform now. Raises BindError if a bound bone is gone
+    or a bone that was not bound deforms now (both need a Rebind)."""
+    s = obj.skinkit
+    bones = s.armature.data.bones
+    bound = [b.name for b in s.bones]
+    missing = [n for n in bound if n not in bones]
+    if missing:
+        raise BindError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
+                        "Rebind to bind the current bones, or undo." % (missing[0], s.armature.name))
+    new = [n for n in binding.deform_bone_names(obj, s.armature) if n not in set(bound)]
+    if new:
+        raise BindError("Bone '%s' of '%s' deforms '%s' now but was not bound. Press Rebind."
+                        % (new[0], s.armature.name, obj.name))
+    return [n for n in bound if bones[n].use_deform]
 
 
 class _Cache:
@@ -34,6 +53,7 @@ class _Cache:
         self.failure = None
         self.source = None
         self.last_state = None
+        self.needs_check = False  # check bones on every update until an error clears
         mesh = obj.data
         self.counts = binding.topology_counts(mesh)
         if len(mesh.vertices) != s.vertex_count or binding.topology_signature(mesh) != s.topology:
@@ -42,8 +62,9 @@ class _Cache:
         if s.armature is None:
             self.failure = "The armature of '%s' is missing; Unbind, or Rebind to another armature" % obj.name
             return
+        self.armature_signature = binding.armature_signature(s.armature)
         try:
-            self.source = DeformSource(obj, s.armature, [b.name for b in s.bones], s.max_influences,
+            self.source = DeformSource(obj, s.armature, _effective_bones(obj), s.max_influences,
                                        depsgraph)
         except BindError as e:
             self.failure = str(e)
@@ -94,8 +115,11 @@ def _to_rest(obj, cache):
         cache.last_state = None
 
 
-def update_object(obj, depsgraph, scene=None):
-    """Deforms obj for the current pose if anything it depends on changed."""
+def update_object(obj, depsgraph, scene=None, structure=True):
+    """Deforms obj for the current pose if anything it depends on changed.
+    structure: also check the armature's bones (names, rest matrices, Deform,
+    B-Bone segments) against the binding; off on plain frame changes, which
+    cannot change them."""
     s = obj.skinkit
     if not s.bound or obj.type != 'MESH':
         return
@@ -104,9 +128,16 @@ def update_object(obj, depsgraph, scene=None):
         if cache is not None:
             cache.mode = 'EDIT'  # rebuilt (rest shape, weights, topology check) on leaving
         return
-    if cache is not None and (cache.mode != obj.mode or cache.mesh != obj.data):
-        forget(obj)
-        cache = None
+    if cache is not None:
+        structure = structure or cache.needs_check
+        stale = cache.mode != obj.mode or cache.mesh != obj.data
+        if not stale and structure and obj.skinkit.armature is not None:
+            # A failed binding is retried, and a changed rest pose rebuilds.
+            stale = cache.failure is not None or (
+                binding.armature_signature(obj.skinkit.armature) != cache.armature_signature)
+        if stale:
+            forget(obj)  # rebuilt from the current mesh, weights and rest pose
+            cache = None
     try:
         if cache is None:
             cache = _caches[obj.name] = _Cache(obj, depsgraph)
@@ -115,10 +146,12 @@ def update_object(obj, depsgraph, scene=None):
             if obj.data.attributes.get(binding.ATTRIBUTE) is not None:
                 _to_rest(obj, cache)
             return
-        _deform(obj, cache, depsgraph, scene or bpy.context.scene)
+        _deform(obj, cache, depsgraph, scene or bpy.context.scene, structure)
     except BindError as e:
         _report(obj, str(e))
         _to_rest(obj, cache)
+        if cache is not None:
+            cache.needs_check = True
     except ValueError as e:  # the native library refused this frame's input
         _report(obj, "Cannot deform '%s': %s" % (obj.name, e))
         _to_rest(obj, cache)
@@ -129,17 +162,25 @@ def update_object(obj, depsgraph, scene=None):
         _to_rest(obj, cache)
 
 
-def _deform(obj, cache, depsgraph, scene):
+def _deform(obj, cache, depsgraph, scene, structure):
     s = obj.skinkit
     mesh = obj.data
     if binding.topology_counts(mesh) != cache.counts:
         raise BindError(_topology_changed(obj, cache.counts[0]))
+    if mesh.users > 1:
+        raise BindError("Mesh '%s' is now shared by %d objects; SkinKit deforms single-user "
+                        "meshes. Make it single-user (Object > Relations > Make Single User)."
+                        % (mesh.name, mesh.users))
+    if binding.deformer_modifier(obj) is None:
+        raise BindError("SkinKit's modifier on '%s' was removed or applied. Unbind to restore "
+                        "the Armature modifier, or Rebind." % obj.name)
     arm_obj = s.armature
     if arm_obj is None or scene.objects.get(arm_obj.name) != arm_obj:
         raise BindError("The armature of '%s' is missing from the scene (deleted?). Restore it, "
                         "or Unbind." % obj.name)
     source = cache.source
-    source.check_bones()
+    if structure:
+        source.check_bones()
     inputs = source.frame_inputs(depsgraph)
     pose, to_armature, shape_state = inputs
     state = (s.method, pose.tobytes(), to_armature.tobytes(),
@@ -153,6 +194,7 @@ def _deform(obj, cache, depsgraph, scene):
     attr.data.foreach_set("vector", cache.out.reshape(-1))
     mesh.update_tag()
     cache.last_state = state
+    cache.needs_check = False
     _messages.pop(obj.name, None)
 
 
@@ -162,11 +204,17 @@ def bound_objects(scene):
     return [o for o in scene.objects if o.type == 'MESH' and o.skinkit.bound]
 
 
-def update_scene(scene, depsgraph):
+def update_scene(scene, depsgraph, structure=True):
     if suspended:
         return
+    seen = set()
     for obj in bound_objects(scene):
-        update_object(obj, depsgraph, scene)
+        seen.add(obj.name)
+        update_object(obj, depsgraph, scene, structure)
+    for name in [n for n in _caches if n not in seen]:  # renamed, unbound or deleted
+        cache = _caches.pop(name)
+        cache.close()
+        _messages.pop(name, None)
 
 
 def request_update(obj):

@@ -70,7 +70,7 @@ class Skin:
         indices = as_int32(bone_indices, "bone_indices", (v, None))
         weights = as_float32(bone_weights, "bone_weights", (v, indices.shape[1]))
         k = indices.shape[1]
-        offsets = np.arange(0, (v + 1) * k, k, dtype=np.int32)
+        offsets = np.arange(v + 1, dtype=np.int32) * k
         return cls(positions, bind_matrices, offsets, indices.reshape(-1), weights.reshape(-1),
                    rest_normals=rest_normals, max_influences=max_influences)
 
@@ -102,6 +102,8 @@ class Skin:
         rest = None
         if rest_positions is not None:
             rest = as_float32(rest_positions, "rest_positions", (self.num_vertices, 3))
+            if np.shares_memory(rest, out):
+                raise ValueError("rest_positions: must not share memory with out")
         flags = native.OUTPUT_OFFSETS if offsets else 0
         native.check(self._lib.skinkit_skin_deform(
             self._handle, code, self.num_bones, native.f64(pose), native.f64(pre),

@@ -15,9 +15,11 @@ struct DualQuatf {
   float dual[4];  // w, x, y, z
 };
 
-// Dual quaternion of the rigid part of m (rotation of its orthonormalized
-// upper 3x3, translation of its last column), canonical real.w >= 0.
-// Scale and shear in m are dropped; see README for the DQS scale rule.
+// Dual quaternion of the rigid part of m: the rotation of its upper 3x3 made
+// orthonormal from its first two columns (Gram-Schmidt; the third follows by
+// cross product, so a reflection is dropped too), and the translation of its
+// last column; canonical real.w >= 0. Scale and shear are dropped (see README).
+// A zero first or second column gives NaN, which BoundSkin reports.
 DualQuatf dual_quaternion_from_rigid(const glm::dmat4& m);
 
 }  // namespace skinkit

@@ -52,4 +52,8 @@ void skinning_matrices(int32_t num_bones, const glm::dmat4* pose_model,
 // True when every entry of the matrix is finite.
 bool is_finite(const glm::dmat4& m);
 
+// True when m is finite and its determinant is a normal (not zero, not
+// subnormal) double: the one invertibility test SkinKit uses.
+bool is_invertible(const glm::dmat4& m);
+
 }  // namespace skinkit

@@ -1,0 +1,119 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Changes made after binding: the rest pose edited, Deform toggled, B-Bone
+segments changed (SkinKit follows, as the Armature modifier does); the
+modifiers renamed (Unbind still restores); SkinKit's modifier removed or the
+mesh shared (a clear message, the mesh at rest)."""
+
+import os
+import sys
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+from skinkit.blender import runtime  # noqa: E402
+
+
+def bound_tube(frame=18):
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    assert harness.bind(obj) == {'FINISHED'}
+    bpy.context.scene.frame_set(frame)
+    return obj, bpy.data.objects["Armature"]
+
+
+def armature_modifier_now(obj):
+    """Blender's own result for the current state (SkinKit's modifier off)."""
+    s = obj.skinkit
+    deformer = obj.modifiers[s.deformer_modifier]
+    arm_mod = obj.modifiers[s.armature_modifier]
+    deformer.show_viewport, arm_mod.show_viewport = False, True
+    arm_mod.use_deform_preserve_volume = s.method == 'DQS'
+    truth = harness.evaluated_positions(obj)
+    deformer.show_viewport, arm_mod.show_viewport = True, False
+    return truth
+
+
+def assert_matches_blender(obj):
+    got = harness.evaluated_positions(obj)
+    assert runtime.status(obj) == "", runtime.status(obj)
+    np.testing.assert_allclose(got, armature_modifier_now(obj), atol=1e-5)
+    return got
+
+
+def test_rest_pose_edited_in_edit_mode_is_followed():
+    obj, arm = bound_tube()
+    before = harness.evaluated_positions(obj)
+    harness.select_only(arm)
+    bpy.ops.object.mode_set(mode='EDIT')
+    arm.data.edit_bones["Lower"].head.y += 0.3  # move the elbow in the rest pose
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.view_layer.update()
+    after = assert_matches_blender(obj)
+    assert np.abs(after - before).max() > 0.05
+
+
+def test_deform_turned_off_on_a_bound_bone_is_followed():
+    obj, arm = bound_tube()
+    arm.data.bones["Lower"].use_deform = False
+    bpy.context.view_layer.update()
+    assert_matches_blender(obj)
+    for method in ('LBS', 'DQS'):
+        obj.skinkit.method = method
+        assert_matches_blender(obj)
+
+
+def test_bbone_segments_changed_after_binding_are_followed():
+    obj, arm = bound_tube()
+    arm.data.bones["Lower"].bbone_segments = 6
+    arm.pose.bones["Lower"].bbone_curveinx = 0.4
+    bpy.context.view_layer.update()
+    assert_matches_blender(obj)
+
+
+def test_unbind_restores_renamed_modifiers():
+    obj, _ = bound_tube()
+    obj.modifiers[obj.skinkit.armature_modifier].name = "MyArmature"
+    obj.modifiers[obj.skinkit.deformer_modifier].name = "MySkinKit"
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}
+    assert [(m.name, m.type, m.show_viewport, m.show_render) for m in obj.modifiers] == [
+        ("MyArmature", 'ARMATURE', True, True)]
+
+
+def test_deformer_removed_gives_a_message_and_rest():
+    obj, _ = bound_tube()
+    obj.modifiers.remove(obj.modifiers[obj.skinkit.deformer_modifier])
+    bpy.context.scene.frame_set(10)
+    assert "removed or applied" in runtime.status(obj), runtime.status(obj)
+    assert obj.data.attributes.get("skinkit_offset") is None
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}  # and cleans up
+    assert [(m.type, m.show_viewport) for m in obj.modifiers] == [('ARMATURE', True)]
+
+
+def test_mesh_shared_after_binding_gives_a_message_and_rest():
+    obj, _ = bound_tube()
+    twin = obj.copy()  # a linked duplicate: same mesh data
+    bpy.context.scene.collection.objects.link(twin)
+    twin.location.x += 2.0
+    bpy.context.view_layer.update()
+    assert "shared" in runtime.status(obj), runtime.status(obj)
+    np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
+                               atol=1e-6)
+
+
+def test_bone_rename_is_noticed_on_the_next_frames_too():
+    obj, arm = bound_tube()
+    arm.data.bones["Lower"].name = "Renamed"
+    bpy.context.view_layer.update()
+    for f in (5, 6):
+        bpy.context.scene.frame_set(f)  # frame changes alone do not heal it
+        assert "'Lower'" in runtime.status(obj)
+        np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
+                                   atol=1e-6)
+
+
+harness.run(globals())
