@@ -80,6 +80,49 @@ def mesh_objects_with_armature():
             if o.type == 'MESH' and any(m.type == 'ARMATURE' for m in o.modifiers)]
 
 
+def armature_modifier_now(obj):
+    """Blender's own result for the current state of a bound obj: SkinKit's
+    modifier off and the Armature modifier on (Preserve Volume for DQS) for
+    one evaluation, then back."""
+    s = obj.skinkit
+    deformer = obj.modifiers[s.deformer_modifier]
+    arm_mod = obj.modifiers[s.armature_modifier]
+    saved = arm_mod.use_deform_preserve_volume
+    deformer.show_viewport, arm_mod.show_viewport = False, True
+    arm_mod.use_deform_preserve_volume = s.method == 'DQS'
+    truth = evaluated_positions(obj)
+    deformer.show_viewport, arm_mod.show_viewport = True, False
+    arm_mod.use_deform_preserve_volume = saved
+    return truth
+
+
+def max_errors(obj, frame_list):
+    """Binds obj (unbound) and returns {method: the largest distance, over
+    frame_list and vertices, between SkinKit and the Armature modifier, as a
+    fraction of the bounding-box diagonal}."""
+    truth = {m: armature_modifier_truth(obj, m == "DQS", frame_list) for m in ("LBS", "DQS")}
+    diag = bbox_diagonal(rest_positions(obj))
+    assert bind(obj) == {'FINISHED'}
+    worst = {}
+    for method in ("LBS", "DQS"):
+        obj.skinkit.method = method
+        for f in frame_list:
+            bpy.context.scene.frame_set(f)
+            err = np.linalg.norm(evaluated_positions(obj) - truth[method][f], axis=1).max()
+            worst[method] = max(worst.get(method, 0.0), err / diag)
+    return worst
+
+
+def expect_error(fn, needle):
+    """fn() must fail with an operator error (RuntimeError) mentioning needle."""
+    try:
+        fn()
+    except RuntimeError as e:
+        assert needle in str(e), "expected %r in %r" % (needle, str(e))
+        return
+    raise AssertionError("expected an error mentioning %r" % needle)
+
+
 def run(namespace):
     """Runs every test_* function of the calling module; prints a summary."""
     tests = [(n, f) for n, f in sorted(namespace.items()) if n.startswith("test_") and callable(f)]

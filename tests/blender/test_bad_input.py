@@ -87,9 +87,7 @@ def test_edited_rest_shape_is_picked_up_after_edit_mode():
     bpy.context.scene.frame_set(12)
     got = harness.evaluated_positions(obj)
     assert runtime.status(obj) == ""
-    obj.modifiers[obj.skinkit.deformer_modifier].show_viewport = False
-    obj.modifiers[obj.skinkit.armature_modifier].show_viewport = True
-    np.testing.assert_allclose(got, harness.evaluated_positions(obj), atol=1e-5)
+    np.testing.assert_allclose(got, harness.armature_modifier_now(obj), atol=1e-5)
 
 
 def test_armature_deleted():
@@ -131,11 +129,7 @@ def test_bad_weights_refuse_to_bind():
     if np.isfinite(weight):
         print("note: Blender stored the NaN weight as %r" % weight)
         return  # Blender sanitized it itself; nothing reaches SkinKit
-    try:
-        harness.bind(obj)
-        raise AssertionError("a NaN weight must refuse to bind")
-    except RuntimeError as e:
-        assert "invalid weight" in str(e), e
+    harness.expect_error(lambda: harness.bind(obj), "invalid weight")
     assert not obj.skinkit.bound
     assert [(m.name, m.show_viewport) for m in obj.modifiers] == before
 

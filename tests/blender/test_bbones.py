@@ -30,16 +30,7 @@ def bendy_tube():
 
 
 def compare(obj, frames, label):
-    truth = {m: harness.armature_modifier_truth(obj, m == "DQS", frames) for m in ("LBS", "DQS")}
-    diag = harness.bbox_diagonal(harness.rest_positions(obj))
-    assert harness.bind(obj) == {'FINISHED'}
-    worst = {}
-    for method in ("LBS", "DQS"):
-        obj.skinkit.method = method
-        for f in frames:
-            bpy.context.scene.frame_set(f)
-            err = np.linalg.norm(harness.evaluated_positions(obj) - truth[method][f], axis=1).max()
-            worst[method] = max(worst.get(method, 0.0), err / diag)
+    worst = harness.max_errors(obj, frames)
     print("%s: max error LBS %.2e, DQS %.2e" % (label, worst["LBS"], worst["DQS"]))
     assert worst["LBS"] < 1e-5 and worst["DQS"] < 1e-4, worst
 

@@ -91,11 +91,7 @@ def test_posing_a_bone_updates_without_a_frame_change():
     after = harness.evaluated_positions(obj)
     assert np.abs(after - before).max() > 0.3
     # Same as Blender's modifier for the same pose.
-    mod = obj.modifiers[obj.skinkit.armature_modifier]
-    obj.modifiers[obj.skinkit.deformer_modifier].show_viewport = False
-    mod.show_viewport = True
-    truth = harness.evaluated_positions(obj)
-    np.testing.assert_allclose(after, truth, atol=1e-5)
+    np.testing.assert_allclose(after, harness.armature_modifier_now(obj), atol=1e-5)
 
 
 def test_moving_the_armature_object_updates():
@@ -113,9 +109,7 @@ def test_moving_the_armature_object_updates():
     bpy.context.view_layer.update()
     after = harness.evaluated_positions(obj)
     assert np.abs(after - before).max() > 0.05
-    obj.modifiers[obj.skinkit.deformer_modifier].show_viewport = False
-    obj.modifiers[obj.skinkit.armature_modifier].show_viewport = True
-    np.testing.assert_allclose(after, harness.evaluated_positions(obj), atol=1e-5)
+    np.testing.assert_allclose(after, harness.armature_modifier_now(obj), atol=1e-5)
 
 
 def test_no_update_when_nothing_changed():
@@ -137,11 +131,7 @@ def test_bind_refuses_without_armature_modifier_and_changes_nothing():
     mod = next(m for m in obj.modifiers if m.type == 'ARMATURE')
     obj.modifiers.remove(mod)
     before = stack_state(obj)
-    try:
-        harness.bind(obj)
-        raise AssertionError("bind without an Armature modifier must fail")
-    except RuntimeError as e:  # operator reported an error
-        assert "Armature modifier" in str(e), e
+    harness.expect_error(lambda: harness.bind(obj), "Armature modifier")
     assert stack_state(obj) == before and not obj.skinkit.bound
 
 
@@ -152,11 +142,7 @@ def test_bind_refuses_an_empty_mesh():
     arm = bpy.data.objects.new("Arm", bpy.data.armatures.new("Arm"))
     bpy.context.scene.collection.objects.link(arm)
     obj.modifiers.new("Armature", 'ARMATURE').object = arm
-    try:
-        harness.bind(obj)
-        raise AssertionError("binding an empty mesh must fail")
-    except RuntimeError as e:
-        assert "no vertices" in str(e), e
+    harness.expect_error(lambda: harness.bind(obj), "no vertices")
     assert not obj.skinkit.bound
 
 
@@ -165,11 +151,7 @@ def test_bind_refuses_a_modifier_before_the_armature_modifier():
     obj.modifiers.new("Subdivision", 'SUBSURF')
     compat.move_modifier(obj, "Subdivision", 0)
     before = stack_state(obj)
-    try:
-        harness.bind(obj)
-        raise AssertionError("a modifier before the Armature modifier must refuse to bind")
-    except RuntimeError as e:
-        assert "Subdivision" in str(e), e
+    harness.expect_error(lambda: harness.bind(obj), "Subdivision")
     assert stack_state(obj) == before and not obj.skinkit.bound
 
 
@@ -208,9 +190,7 @@ def test_weights_painted_while_bound_are_picked_up_on_leaving_weight_paint():
     bpy.context.view_layer.update()
     after = harness.evaluated_positions(obj)
     assert np.abs(after - before).max() > 0.1
-    obj.modifiers[obj.skinkit.deformer_modifier].show_viewport = False
-    obj.modifiers[obj.skinkit.armature_modifier].show_viewport = True
-    np.testing.assert_allclose(after, harness.evaluated_positions(obj), atol=1e-5)
+    np.testing.assert_allclose(after, harness.armature_modifier_now(obj), atol=1e-5)
 
 
 def test_bind_takes_the_enabled_armature_modifier_and_refuses_two():
@@ -226,11 +206,7 @@ def test_bind_takes_the_enabled_armature_modifier_and_refuses_two():
     np.testing.assert_allclose(harness.evaluated_positions(obj), truth, atol=1e-5)
     assert bpy.ops.skinkit.unbind() == {'FINISHED'}
     spare.show_viewport = True
-    try:
-        harness.bind(obj)
-        raise AssertionError("two Armature modifiers on must refuse to bind")
-    except RuntimeError as e:
-        assert "more than one Armature modifier" in str(e), e
+    harness.expect_error(lambda: harness.bind(obj), "more than one Armature modifier")
     assert not obj.skinkit.bound
 
 
@@ -240,11 +216,7 @@ def test_failed_rebind_keeps_the_binding():
     before = stack_state(obj)
     for group in list(obj.vertex_groups):
         obj.vertex_groups.remove(group)  # nothing left to bind to
-    try:
-        bpy.ops.skinkit.rebind()
-        raise AssertionError("rebind without vertex groups must fail")
-    except RuntimeError as e:
-        assert "No vertex group" in str(e), e
+    harness.expect_error(lambda: bpy.ops.skinkit.rebind(), "No vertex group")
     assert obj.skinkit.bound and stack_state(obj) == before
 
 
@@ -259,11 +231,7 @@ def test_linked_library_objects_are_refused():
         bpy.context.scene.collection.objects.link(o)
     obj = bpy.data.objects["Tube"]
     assert obj.library is not None
-    try:
-        harness.bind(obj)
-        raise AssertionError("a linked object must refuse to bind")
-    except RuntimeError as e:
-        assert "linked from a library" in str(e), e
+    harness.expect_error(lambda: harness.bind(obj), "linked from a library")
 
 
 def test_packaged_zip_has_the_addon_and_library_under_skinkit():

@@ -18,29 +18,22 @@ TOLERANCE = {"LBS": 1e-5, "DQS": 1e-4}
 
 def check_fixture(name):
     harness.open_fixture(name)
-    scene = bpy.context.scene
     objects = harness.mesh_objects_with_armature()
     assert objects, "fixture %s has no mesh with an Armature modifier" % name
-    frame_list = list(harness.frames(scene))
+    frame_list = list(harness.frames(bpy.context.scene))
     for obj in objects:
-        truth = {False: harness.armature_modifier_truth(obj, False, frame_list),
-                 True: harness.armature_modifier_truth(obj, True, frame_list)}
-        diag = harness.bbox_diagonal(harness.rest_positions(obj))
-        assert harness.bind(obj) == {'FINISHED'}
-        moved = 0.0
-        for method, preserve in (("LBS", False), ("DQS", True)):
-            obj.skinkit.method = method
-            worst = 0.0
-            for f in frame_list:
-                scene.frame_set(f)
-                got = harness.evaluated_positions(obj)
-                err = np.linalg.norm(got - truth[preserve][f], axis=1).max() / diag
-                worst = max(worst, err)
-                moved = max(moved, np.linalg.norm(got - harness.rest_positions(obj), axis=1).max())
+        rest = harness.rest_positions(obj)
+        worst = harness.max_errors(obj, frame_list)
+        for method in ("LBS", "DQS"):
             print("%s/%s %s: max error %.3g of the bbox diagonal over %d frames"
-                  % (name, obj.name, method, worst, len(frame_list)))
-            assert worst <= TOLERANCE[method], (name, obj.name, method, worst)
-        assert moved > 0.05 * diag, "the fixture's animation should deform the mesh"
+                  % (name, obj.name, method, worst[method], len(frame_list)))
+            assert worst[method] <= TOLERANCE[method], (name, obj.name, method, worst[method])
+        moved = 0.0  # the bound mesh (equal to Blender's, as just checked) must move
+        for f in frame_list[::4]:
+            bpy.context.scene.frame_set(f)
+            moved = max(moved, np.linalg.norm(harness.evaluated_positions(obj) - rest, axis=1).max())
+        assert moved > 0.05 * harness.bbox_diagonal(rest), \
+            "the fixture's animation should deform the mesh"
 
 
 def test_bend_tube():

@@ -24,22 +24,10 @@ def bound_tube(frame=18):
     return obj, bpy.data.objects["Armature"]
 
 
-def armature_modifier_now(obj):
-    """Blender's own result for the current state (SkinKit's modifier off)."""
-    s = obj.skinkit
-    deformer = obj.modifiers[s.deformer_modifier]
-    arm_mod = obj.modifiers[s.armature_modifier]
-    deformer.show_viewport, arm_mod.show_viewport = False, True
-    arm_mod.use_deform_preserve_volume = s.method == 'DQS'
-    truth = harness.evaluated_positions(obj)
-    deformer.show_viewport, arm_mod.show_viewport = True, False
-    return truth
-
-
 def assert_matches_blender(obj):
     got = harness.evaluated_positions(obj)
     assert runtime.status(obj) == "", runtime.status(obj)
-    np.testing.assert_allclose(got, armature_modifier_now(obj), atol=1e-5)
+    np.testing.assert_allclose(got, harness.armature_modifier_now(obj), atol=1e-5)
     return got
 
 

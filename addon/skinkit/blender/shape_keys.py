@@ -31,19 +31,15 @@ def _group_weights(obj, names):
 
 
 class ShapeKeyRest:
-    """Bind-time snapshot of obj's shape keys. `supported` is False (with
-    `reason`) for absolute keys; `present` is False when there are none."""
+    """Bind-time snapshot of obj's shape keys. `supported` is False for
+    absolute keys (binding.limitations() says so); `present` is False when
+    there are none."""
 
     def __init__(self, obj):
         key = obj.data.shape_keys
         self.present = key is not None and len(key.key_blocks) > 0
-        self.supported = True
-        self.reason = ""
-        if not self.present:
-            return
-        if not key.use_relative:
-            self.supported = False
-            self.reason = "absolute shape keys are not supported; SkinKit skins the basis shape"
+        self.supported = self.present and key.use_relative
+        if not self.supported:
             return
         count = len(obj.data.vertices)
         blocks = list(key.key_blocks)
