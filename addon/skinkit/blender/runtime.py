@@ -109,10 +109,14 @@ def _report(obj, message):
 
 
 def _to_rest(obj, cache):
-    compat.remove_attribute(obj.data, binding.ATTRIBUTE)
-    obj.data.update_tag()
+    """Shows the rest shape (SkinKit's modifier reads a missing attribute as
+    zero). Tags the mesh only if something changed, so that an error that
+    persists does not feed depsgraph updates back into this handler forever."""
     if cache is not None:
         cache.last_state = None
+    if obj.data.attributes.get(binding.ATTRIBUTE) is not None:
+        compat.remove_attribute(obj.data, binding.ATTRIBUTE)
+        obj.data.update_tag()
 
 
 def update_object(obj, depsgraph, scene=None, structure=True):
@@ -143,8 +147,7 @@ def update_object(obj, depsgraph, scene=None, structure=True):
             cache = _caches[obj.name] = _Cache(obj, depsgraph)
         if cache.failure:
             _report(obj, cache.failure)
-            if obj.data.attributes.get(binding.ATTRIBUTE) is not None:
-                _to_rest(obj, cache)
+            _to_rest(obj, cache)
             return
         _deform(obj, cache, depsgraph, scene or bpy.context.scene, structure)
     except BindError as e:
