@@ -36,7 +36,8 @@ def _effective_bones(obj):
     if missing:
         raise BindError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
                         "Rebind to bind the current bones, or undo." % (missing[0], s.armature.name))
-    new = [n for n in binding.deform_bone_names(obj, s.armature) if n not in set(bound)]
+    bound_set = set(bound)
+    new = [n for n in binding.deform_bone_names(obj, s.armature) if n not in bound_set]
     if new:
         raise BindError("Bone '%s' of '%s' deforms '%s' now but was not bound. Press Rebind."
                         % (new[0], s.armature.name, obj.name))
