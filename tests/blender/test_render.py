@@ -1,0 +1,75 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Renders see SkinKit's deformation: a still and an animation render (Cycles,
+tiny) of the bound tube match renders with Blender's own Armature modifier,
+and differ from the rest pose."""
+
+import os
+import sys
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+
+def setup_render():
+    scene = bpy.context.scene
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(cam)
+    cam.location = (4.0, -4.0, 2.0)
+    cam.rotation_euler = (1.2, 0.0, 0.785)
+    scene.camera = cam
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", 'SUN'))
+    scene.collection.objects.link(sun)
+    scene.render.engine = 'CYCLES'
+    scene.cycles.samples = 4
+    scene.cycles.use_denoising = False
+    scene.cycles.seed = 1
+    scene.render.resolution_x = scene.render.resolution_y = 64
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = 'PNG'
+    return os.path.dirname(harness.temp_blend("render"))
+
+
+def pixels(path):
+    image = bpy.data.images.load(path)
+    out = np.empty(image.size[0] * image.size[1] * 4, dtype=np.float32)
+    image.pixels.foreach_get(out)
+    bpy.data.images.remove(image)
+    return out
+
+
+def render_still(folder, name, frame):
+    scene = bpy.context.scene
+    scene.frame_set(frame)
+    scene.render.filepath = os.path.join(folder, name + ".png")
+    bpy.ops.render.render(write_still=True)
+    return pixels(scene.render.filepath)
+
+
+def assert_same_picture(a, b):
+    # Positions agree to ~1e-7 of the mesh size, so pictures agree but for
+    # the odd sample on a silhouette; the bend itself changes pixels by > 0.2.
+    diff = np.abs(a - b)
+    assert diff.max() < 0.05 and diff.mean() < 1e-4, (diff.max(), diff.mean())
+
+
+def test_still_and_animation_renders_match_the_armature_modifier():
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    folder = setup_render()
+    blender_bent = render_still(folder, "armature_20", 20)
+    blender_rest = render_still(folder, "armature_1", 1)
+    assert np.abs(blender_bent - blender_rest).max() > 0.2, "the bend must show in the render"
+    assert harness.bind(obj) == {'FINISHED'}
+    assert_same_picture(render_still(folder, "skinkit_20", 20), blender_bent)
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    scene.frame_start = scene.frame_end = 20
+    scene.render.filepath = os.path.join(folder, "anim_")
+    bpy.ops.render.render(animation=True)  # frames stepped by the render pipeline
+    assert_same_picture(pixels(os.path.join(folder, "anim_0020.png")), blender_bent)
+
+
+harness.run(globals())
