@@ -17,14 +17,11 @@ def bake_source(obj, depsgraph=None):
     """The DeformSource to bake obj: from its binding if bound, otherwise from
     its Armature modifier as skinkit.bind would take it, changing nothing."""
     s = obj.skinkit
-    if s.bound:
-        if s.armature is None:
-            raise BindError("The armature of '%s' is missing" % obj.name)
-        arm_obj, names = s.armature, [b.name for b in s.bones]
-    else:
-        mod, names = binding.plan(obj)
-        arm_obj = mod.object
-    return DeformSource(obj, arm_obj, names, s.max_influences,
+    if not s.bound:
+        return binding.plan(obj).source
+    if s.armature is None:
+        raise BindError("The armature of '%s' is missing" % obj.name)
+    return DeformSource(obj, s.armature, [b.name for b in s.bones], s.max_influences,
                         depsgraph or bpy.context.evaluated_depsgraph_get())
 
 

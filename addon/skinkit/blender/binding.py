@@ -6,6 +6,7 @@ All of this runs once per bind (or once after loading a file, undoing, or
 leaving Edit/Weight Paint mode), never per frame.
 """
 
+import collections
 import hashlib
 
 import bpy
@@ -145,9 +146,15 @@ def deformer_node_group():
     return group
 
 
+class Plan(collections.namedtuple("Plan", "modifier bone_names source")):
+    """What plan() found: the Armature modifier to take over, the bones, and
+    the native skin already built from them (a DeformSource the caller owns:
+    hand it on, or close it)."""
+
+
 def plan(obj, rebinding=False):
-    """Checks that obj can be bound and returns (armature modifier, bone names).
-    Raises BindError with what to fix; changes nothing."""
+    """Checks that obj can be bound and returns a Plan. Raises BindError with
+    what to fix; changes nothing."""
     if obj is None or obj.type != 'MESH':
         raise BindError("Select a mesh object to bind")
     s = obj.skinkit
@@ -202,17 +209,18 @@ def plan(obj, rebinding=False):
         raise BindError("No vertex group of '%s' matches a deform bone of '%s'"
                         % (obj.name, mod.object.name))
     # Reads and checks weights, bones and matrices before anything changes.
-    DeformSource(obj, mod.object, names, s.max_influences,
-                 bpy.context.evaluated_depsgraph_get()).close()
-    return mod, names
+    source = DeformSource(obj, mod.object, names, s.max_influences,
+                          bpy.context.evaluated_depsgraph_get())
+    return Plan(mod, names, source)
 
 
 def bind(obj, planned=None):
     """Binds obj to the armature of its Armature modifier: disables (does not
     delete) that modifier and adds SkinKit's deformer after it. Raises
-    BindError, having changed nothing. planned: a (modifier, bone names) that
-    plan() returned for obj just before. Returns the bound bone names."""
-    mod, names = planned or plan(obj)
+    BindError, having changed nothing. planned: what plan() returned for obj
+    just before. Returns the Plan, whose source the caller now owns."""
+    planned = planned or plan(obj)
+    mod, names = planned.modifier, planned.bone_names
     s = obj.skinkit
     mesh = obj.data
     s.armature = mod.object
@@ -236,7 +244,7 @@ def bind(obj, planned=None):
     mod.show_render = False
     compat.float_vector_attribute(mesh, ATTRIBUTE)
     s.bound = True
-    return names
+    return planned
 
 
 def unbind(obj):

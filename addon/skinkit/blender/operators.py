@@ -48,12 +48,11 @@ class SKINKIT_OT_bind(bpy.types.Operator):
         done, failed = [], []
         for obj in _targets(context, bound=False):
             try:
-                binding.bind(obj)
+                planned = binding.bind(obj)
             except BindError as e:
                 failed.append((obj, str(e)))
                 continue
-            runtime.forget(obj)
-            runtime.request_update(obj)
+            runtime.adopt(obj, planned.source)
             done.append(obj)
         return _report_all(self, done, failed, "Bound")
 
@@ -100,7 +99,7 @@ class SKINKIT_OT_rebind(bpy.types.Operator):
             binding.unbind(obj)
             binding.bind(obj, planned)
             obj.skinkit.method = method
-            runtime.request_update(obj)
+            runtime.adopt(obj, planned.source)
             done.append(obj)
         return _report_all(self, done, failed, "Rebound")
 

@@ -47,7 +47,7 @@ def _effective_bones(obj):
 class _Cache:
     """Bind-time data of one object; valid while its mesh, mode and binding stay."""
 
-    def __init__(self, obj, depsgraph):
+    def __init__(self, obj, depsgraph, source=None):
         s = obj.skinkit
         self.mode = obj.mode
         self.mesh = obj.data
@@ -65,8 +65,8 @@ class _Cache:
             return
         self.armature_signature = binding.armature_signature(s.armature)
         try:
-            self.source = DeformSource(obj, s.armature, _effective_bones(obj), s.max_influences,
-                                       depsgraph)
+            self.source = source or DeformSource(obj, s.armature, _effective_bones(obj),
+                                                 s.max_influences, depsgraph)
         except BindError as e:
             self.failure = str(e)
             return
@@ -94,6 +94,14 @@ def clear():
         cache.close()
     _caches.clear()
     _messages.clear()
+
+
+def adopt(obj, source):
+    """Makes a just-bound obj's live cache from the DeformSource its bind built,
+    so binding reads the weights once, then deforms it."""
+    forget(obj)
+    _caches[obj.name] = _Cache(obj, bpy.context.evaluated_depsgraph_get(), source)
+    request_update(obj)
 
 
 def forget(obj):
