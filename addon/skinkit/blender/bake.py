@@ -22,7 +22,7 @@ def bake_source(obj, depsgraph=None):
     if s.armature is None:
         raise BindError("The armature of '%s' is missing" % obj.name)
     return DeformSource(obj, s.armature, [b.name for b in s.bones], s.max_influences,
-                        depsgraph or bpy.context.evaluated_depsgraph_get())
+                        depsgraph or bpy.context.evaluated_depsgraph_get(), fast_read=True)
 
 
 @contextlib.contextmanager

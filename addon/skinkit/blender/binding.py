@@ -210,7 +210,7 @@ def plan(obj, rebinding=False):
                         % (obj.name, mod.object.name))
     # Reads and checks weights, bones and matrices before anything changes.
     source = DeformSource(obj, mod.object, names, s.max_influences,
-                          bpy.context.evaluated_depsgraph_get())
+                          bpy.context.evaluated_depsgraph_get(), fast_read=True)
     return Plan(mod, names, source)
 
 

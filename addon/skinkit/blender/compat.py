@@ -33,6 +33,19 @@ def named_attribute_output(node, data_type):
     raise RuntimeError("Named Attribute node has no %s output" % socket_type)
 
 
+def store_value_input(node):
+    """The Value input of a Store Named Attribute node for its data_type (3.x
+    has one socket per type, 4.x one socket that changes type)."""
+    candidates = [s for s in node.inputs if s.name == "Value"]
+    for socket in candidates:
+        if socket.enabled and socket.type == 'VALUE':
+            return socket
+    for socket in candidates:
+        if socket.enabled:
+            return socket
+    raise RuntimeError("Store Named Attribute node has no Value input")
+
+
 def move_modifier(obj, name, index):
     """Moves modifier `name` of obj to stack position `index`."""
     modifiers = obj.modifiers

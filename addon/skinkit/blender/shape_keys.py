@@ -10,24 +10,13 @@ strength. Key deltas are read once at bind time; per frame only the values are.
 
 import numpy as np
 
+from .weights import dense_weights
+
 
 def _coords(block, count):
     co = np.empty(count * 3, dtype=np.float32)
     block.data.foreach_get("co", co)
     return co.reshape(-1, 3)
-
-
-def _group_weights(obj, names):
-    """{group name: (V,) float32 weights} for the named vertex groups."""
-    index = {obj.vertex_groups[n].index: n for n in names if n in obj.vertex_groups}
-    out = {n: np.zeros(len(obj.data.vertices), dtype=np.float32) for n in names}
-    if index:
-        for v in obj.data.vertices:
-            for g in v.groups:
-                name = index.get(g.group)
-                if name is not None:
-                    out[name][v.index] = g.weight
-    return out
 
 
 class ShapeKeyRest:
@@ -47,7 +36,7 @@ class ShapeKeyRest:
         coords = {kb.name: _coords(kb, count) for kb in blocks}
         self.reference = key.reference_key.name
         self.base = coords[self.reference]
-        weights = _group_weights(obj, {kb.vertex_group for kb in blocks if kb.vertex_group})
+        weights = dense_weights(obj, sorted({kb.vertex_group for kb in blocks if kb.vertex_group}))
         self.deltas = []  # per block: (vertex indices, (n,3) weighted delta) or None
         for kb in blocks:
             if kb.name == self.reference:

@@ -7,14 +7,12 @@ key deltas); per frame it gathers the pose from the evaluated armature and
 the object-to-armature transform, and deforms.
 """
 
-import contextlib
-
-import bpy
 import numpy as np
 
 from .. import core, native
 from .bone_slots import BoneSlots
 from .shape_keys import ShapeKeyRest
+from .weights import WeightError, read_influences
 
 
 class BindError(Exception):
@@ -28,57 +26,6 @@ def rest_positions(mesh):
     return co.reshape(-1, 3)
 
 
-@contextlib.contextmanager
-def _progress(total):
-    """The window manager's progress indicator (cursor counter) for long reads;
-    a no-op without a window, as in background mode."""
-    wm = getattr(bpy.context, "window_manager", None)
-    if wm is None or not wm.windows or total < 100000:
-        yield lambda done: None
-        return
-    wm.progress_begin(0, total)
-    try:
-        yield wm.progress_update
-    finally:
-        wm.progress_end()
-
-
-def read_influences(obj, bone_names):
-    """CSR influences (offsets (V+1,), bones (nnz,), weights (nnz,)) from the
-    vertex groups named in bone_names; other groups are skipped."""
-    slot_of_group = {}
-    for slot, name in enumerate(bone_names):
-        group = obj.vertex_groups.get(name)
-        if group is None:
-            raise BindError("Vertex group '%s' is missing: its bone's group was renamed or "
-                            "deleted. Press Rebind." % name)
-        slot_of_group[group.index] = slot
-    mesh = obj.data
-    offsets = np.zeros(len(mesh.vertices) + 1, dtype=np.int32)
-    bones, weights = [], []
-    get = slot_of_group.get
-    with _progress(len(mesh.vertices)) as step:
-        for v in mesh.vertices:
-            for g in v.groups:
-                slot = get(g.group)
-                if slot is not None:
-                    bones.append(slot)
-                    weights.append(g.weight)
-            offsets[v.index + 1] = len(bones)
-            if not v.index & 0xFFFF:
-                step(v.index)
-    bones = np.asarray(bones, dtype=np.int32)
-    weights = np.asarray(weights, dtype=np.float32)
-    bad = np.flatnonzero(~np.isfinite(weights) | (weights < 0))
-    if bad.size:
-        entry = int(bad[0])
-        vertex = int(np.searchsorted(offsets, entry, side="right") - 1)
-        raise BindError("Vertex %d has an invalid weight (%r) in group '%s'; fix the weights "
-                        "and press Rebind" % (vertex, float(weights[entry]),
-                                              bone_names[bones[entry]]))
-    return offsets, bones, weights
-
-
 def object_to_armature(obj_eval, arm_eval):
     """Blender's premat: armature.matrix_world^-1 @ mesh.matrix_world, float64."""
     return (np.array(arm_eval.matrix_world.inverted_safe(), dtype=np.float64)
@@ -86,15 +33,20 @@ def object_to_armature(obj_eval, arm_eval):
 
 
 class DeformSource:
-    """obj deformed by the bones bone_names of arm_obj. Raises BindError."""
+    """obj deformed by the bones bone_names of arm_obj. Raises BindError.
+    fast_read: read weights through Geometry Nodes (operators and bakes only,
+    not inside depsgraph handlers; see weights.py)."""
 
-    def __init__(self, obj, arm_obj, bone_names, max_influences, depsgraph):
+    def __init__(self, obj, arm_obj, bone_names, max_influences, depsgraph, fast_read=False):
         self.obj = obj
         self.armature = arm_obj
         self.bone_names = list(bone_names)
         self.max_influences = max_influences
         self.rest = rest_positions(obj.data)
-        self.influences = read_influences(obj, self.bone_names)
+        try:
+            self.influences = read_influences(obj, self.bone_names, by_nodes=fast_read)
+        except WeightError as e:
+            raise BindError(str(e)) from None
         self.slots = BoneSlots(arm_obj, self.bone_names)
         shape = ShapeKeyRest(obj)
         self.shape = shape if shape.present and shape.supported else None

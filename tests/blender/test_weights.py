@@ -1,0 +1,67 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The two vertex-group readers (Geometry Nodes, Python loop) give the same
+CSR influences, the Armature modifier's groups only, and refuse bad weights."""
+
+import os
+import sys
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+from skinkit.blender import binding, weights  # noqa: E402
+
+
+def both(obj, names):
+    fast = weights.read_influences(obj, names, by_nodes=True)
+    slow = weights.read_influences(obj, names, by_nodes=False)
+    for a, b in zip(fast, slow):
+        np.testing.assert_array_equal(a, b)
+    return slow
+
+
+def test_readers_agree_on_the_fixtures():
+    for name, obj_name in (("03_humanoid", "Body"), ("04_messy_rig", "Messy"),
+                           ("05_real_character", "Figure")):
+        harness.open_fixture(name)
+        obj = bpy.data.objects[obj_name]
+        mod = binding.armature_modifier(obj)
+        names = binding.deform_bone_names(obj, mod.object)
+        offsets, bones, values = both(obj, names)
+        assert offsets[-1] == len(bones) > len(obj.data.vertices) // 2
+        # Spot check against the vertex's own groups.
+        v = int(np.argmax(np.diff(offsets)))
+        expected = sorted((names.index(obj.vertex_groups[g.group].name), g.weight)
+                          for g in obj.data.vertices[v].groups
+                          if obj.vertex_groups[g.group].name in names and g.weight)
+        got = list(zip(bones[offsets[v]:offsets[v + 1]].tolist(),
+                       values[offsets[v]:offsets[v + 1]].tolist()))
+        assert [b for b, _ in got] == [b for b, _ in expected], (got, expected)
+        np.testing.assert_allclose([w for _, w in got], [w for _, w in expected], rtol=1e-6)
+    # The reader leaves nothing behind.
+    assert not [o for o in bpy.data.objects if o.name.startswith(".SkinKit")]
+    assert not [g for g in bpy.data.node_groups if g.name.startswith(".SkinKit")]
+    assert bpy.data.objects[obj_name].data.users == 1
+
+
+def test_readers_report_nan_and_missing_groups():
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    obj.vertex_groups["Lower"].add([7], float("nan"), 'REPLACE')
+    for by_nodes in (True, False):
+        try:
+            weights.read_influences(obj, ["Upper", "Lower"], by_nodes=by_nodes)
+            raise AssertionError("a NaN weight must be refused")
+        except weights.WeightError as e:
+            assert "Vertex 7" in str(e) and "'Lower'" in str(e), e
+        try:
+            weights.read_influences(obj, ["Upper", "Nope"], by_nodes=by_nodes)
+            raise AssertionError("a missing group must be refused")
+        except weights.WeightError as e:
+            assert "'Nope'" in str(e), e
+    assert not [o for o in bpy.data.objects if o.name.startswith(".SkinKit")]
+
+
+harness.run(globals())
