@@ -54,7 +54,7 @@ def test_undo_keeps_the_deformer_working():
     bpy.context.scene.frame_set(20)
     posed = harness.evaluated_positions(obj)
     from skinkit.blender import handlers
-    handlers.on_file_or_undo()  # what undo_post runs: caches dropped and rebuilt
+    handlers.on_undo()  # what undo_post runs: caches dropped and rebuilt
     bpy.context.scene.frame_set(1)
     bpy.context.scene.frame_set(20)
     np.testing.assert_allclose(harness.evaluated_positions(obj), posed, atol=1e-6)

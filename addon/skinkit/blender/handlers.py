@@ -17,13 +17,13 @@ from . import runtime
 _busy = False
 
 
-def _run(scene, depsgraph, structure):
+def _run(scene, depsgraph, structure, fast_read=False):
     global _busy
     if _busy:
         return  # never re-enter (an update triggered by our own update)
     _busy = True
     try:
-        runtime.update_scene(scene, depsgraph, structure)
+        runtime.update_scene(scene, depsgraph, structure, fast_read)
     finally:
         _busy = False
 
@@ -41,20 +41,29 @@ def on_depsgraph_update(scene, depsgraph=None):
     _run(scene, depsgraph, structure)
 
 
-@persistent
-def on_file_or_undo(*_args):
+def _rebuild_all(fast_read):
     runtime.clear()
     scene = bpy.context.scene
     if scene is not None:
-        _run(scene, bpy.context.evaluated_depsgraph_get(), structure=True)
+        _run(scene, bpy.context.evaluated_depsgraph_get(), structure=True, fast_read=fast_read)
+
+
+@persistent
+def on_load(*_args):
+    _rebuild_all(fast_read=True)  # outside any evaluation: the fast weight reader is safe
+
+
+@persistent
+def on_undo(*_args):
+    _rebuild_all(fast_read=False)  # adds no data while the undo system restores it
 
 
 _HANDLERS = (
     (bpy.app.handlers.frame_change_post, on_frame_change),
     (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update),
-    (bpy.app.handlers.load_post, on_file_or_undo),
-    (bpy.app.handlers.undo_post, on_file_or_undo),
-    (bpy.app.handlers.redo_post, on_file_or_undo),
+    (bpy.app.handlers.load_post, on_load),
+    (bpy.app.handlers.undo_post, on_undo),
+    (bpy.app.handlers.redo_post, on_undo),
 )
 
 

@@ -47,7 +47,8 @@ def _effective_bones(obj):
 class _Cache:
     """Bind-time data of one object; valid while its mesh, mode and binding stay."""
 
-    def __init__(self, obj, depsgraph, source=None):
+    def __init__(self, obj, depsgraph, source=None, fast_read=False):
+        """Builds the DeformSource (weights, skin) with depsgraph, or takes source."""
         s = obj.skinkit
         self.mode = obj.mode
         self.mesh = obj.data
@@ -66,7 +67,7 @@ class _Cache:
         self.armature_signature = binding.armature_signature(s.armature)
         try:
             self.source = source or DeformSource(obj, s.armature, _effective_bones(obj),
-                                                 s.max_influences, depsgraph)
+                                                 s.max_influences, depsgraph, fast_read)
         except BindError as e:
             self.failure = str(e)
             return
@@ -100,7 +101,7 @@ def adopt(obj, source):
     """Makes a just-bound obj's live cache from the DeformSource its bind built,
     so binding reads the weights once, then deforms it."""
     forget(obj)
-    _caches[obj.name] = _Cache(obj, bpy.context.evaluated_depsgraph_get(), source)
+    _caches[obj.name] = _Cache(obj, None, source)  # no evaluation here: handlers would race it
     request_update(obj)
 
 
@@ -128,11 +129,12 @@ def _to_rest(obj, cache):
         obj.data.update_tag()
 
 
-def update_object(obj, depsgraph, scene=None, structure=True):
+def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False):
     """Deforms obj for the current pose if anything it depends on changed.
     structure: also check the armature's bones (names, rest matrices, Deform,
     B-Bone segments) against the binding; off on plain frame changes, which
-    cannot change them."""
+    cannot change them. fast_read: a cache built now may read weights through
+    Geometry Nodes (not from inside depsgraph handlers)."""
     s = obj.skinkit
     if not s.bound or obj.type != 'MESH':
         return
@@ -153,7 +155,7 @@ def update_object(obj, depsgraph, scene=None, structure=True):
             cache = None
     try:
         if cache is None:
-            cache = _caches[obj.name] = _Cache(obj, depsgraph)
+            cache = _caches[obj.name] = _Cache(obj, depsgraph, fast_read=fast_read)
         if cache.failure:
             _report(obj, cache.failure)
             _to_rest(obj, cache)
@@ -216,13 +218,13 @@ def bound_objects(scene):
     return [o for o in scene.objects if o.type == 'MESH' and o.skinkit.bound]
 
 
-def update_scene(scene, depsgraph, structure=True):
+def update_scene(scene, depsgraph, structure=True, fast_read=False):
     if suspended:
         return
     seen = set()
     for obj in bound_objects(scene):
         seen.add(obj.name)
-        update_object(obj, depsgraph, scene, structure)
+        update_object(obj, depsgraph, scene, structure, fast_read)
     for name in [n for n in _caches if n not in seen]:  # renamed, unbound or deleted
         cache = _caches.pop(name)
         cache.close()

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import compat
 
-_CHUNK = 16  # groups stored per evaluation (bounds the temporary memory: 16 x V floats)
+_CHUNK_FLOATS = 32 * 1024 * 1024  # bound on groups x vertices stored per evaluation (128 MB)
 
 
 class WeightError(Exception):
@@ -100,6 +100,7 @@ def _by_nodes(obj, names):
     scene = bpy.context.scene
     vertices, slots, values = [], [], []
     buffer = np.empty(count, dtype=np.float32)
+    chunk_size = int(np.clip(_CHUNK_FLOATS // max(count, 1), 8, 64))
     suspended = runtime.suspended
     runtime.suspended = True  # the temporary object shares the mesh: no live updates meanwhile
     reader = bpy.data.objects.new(".SkinKit Weight Reader", mesh)
@@ -107,8 +108,8 @@ def _by_nodes(obj, names):
     try:
         scene.collection.objects.link(reader)
         modifier = reader.modifiers.new("read", 'NODES')
-        for start in range(0, len(names), _CHUNK):
-            chunk = names[start:start + _CHUNK]
+        for start in range(0, len(names), chunk_size):
+            chunk = names[start:start + chunk_size]
             if group is not None:
                 bpy.data.node_groups.remove(group)
             group = _reader_group(chunk)
