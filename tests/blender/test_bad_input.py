@@ -125,10 +125,9 @@ def test_bad_weights_refuse_to_bind():
     obj = bpy.data.objects["Tube"]
     before = [(m.name, m.show_viewport) for m in obj.modifiers]
     obj.vertex_groups["Lower"].add([3], float("nan"), 'REPLACE')
-    weight = obj.vertex_groups["Lower"].weight(3)
-    if np.isfinite(weight):
-        print("note: Blender stored the NaN weight as %r" % weight)
-        return  # Blender sanitized it itself; nothing reaches SkinKit
+    # Blender 3.4 to 5.0 store the NaN as given; if a version ever sanitizes
+    # it, this test must be rethought rather than pass without checking.
+    assert not np.isfinite(obj.vertex_groups["Lower"].weight(3))
     harness.expect_error(lambda: harness.bind(obj), "invalid weight")
     assert not obj.skinkit.bound
     assert [(m.name, m.show_viewport) for m in obj.modifiers] == before

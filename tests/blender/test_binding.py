@@ -167,10 +167,8 @@ def test_bind_acts_on_every_selected_mesh():
     harness.select_only(first)
     second.select_set(True)
     empty.select_set(True)
-    try:
-        bpy.ops.skinkit.bind()
-    except RuntimeError as e:  # the mesh without an armature is reported, the others bind
-        assert "NoArmature" in str(e), e
+    # The mesh without an armature is reported, the others bind.
+    harness.expect_error(lambda: bpy.ops.skinkit.bind(), "NoArmature")
     assert first.skinkit.bound and second.skinkit.bound and not empty.skinkit.bound
     bpy.context.scene.frame_set(20)
     assert np.abs(harness.evaluated_positions(second) - harness.rest_positions(second)).max() > 0.3

@@ -58,6 +58,8 @@ def assert_same_picture(a, b):
 def test_still_and_animation_renders_match_the_armature_modifier():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]
+    # Known gap: with animated shape keys an animation render does not match
+    # yet (see the README); this test covers the plain case.
     folder = setup_render()
     blender_bent = render_still(folder, "armature_20", 20)
     blender_rest = render_still(folder, "armature_1", 1)

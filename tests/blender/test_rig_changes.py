@@ -61,6 +61,40 @@ def test_bbone_segments_changed_after_binding_are_followed():
     assert_matches_blender(obj)
 
 
+def test_bbone_rest_shape_edited_after_binding_is_followed():
+    obj, arm = bound_tube()
+    harness.select_only(arm)
+    bpy.ops.object.mode_set(mode='EDIT')
+    arm.data.edit_bones["Lower"].bbone_segments = 4
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.view_layer.update()
+    assert_matches_blender(obj)
+    bpy.ops.object.mode_set(mode='EDIT')
+    arm.data.edit_bones["Lower"].bbone_curveinx = 0.5  # rest curve: only the segments change
+    arm.data.edit_bones["Lower"].bbone_easein = 2.0
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.view_layer.update()
+    assert_matches_blender(obj)
+
+
+def test_bbones_with_shape_keys_split_on_the_keyed_shape():
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    arm = bpy.data.objects["Armature"]
+    arm.data.bones["Lower"].bbone_segments = 5
+    obj.shape_key_add(name="Basis")
+    slide = obj.shape_key_add(name="Slide", from_mix=False)
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    slide.data.foreach_get("co", co)
+    co[2::3] += 0.25  # moves vertices along the bone: other segments take them
+    slide.data.foreach_set("co", co)
+    for frame, value in ((1, 0.0), (24, 1.0)):
+        slide.value = value
+        slide.keyframe_insert("value", frame=frame)
+    worst = harness.max_errors(obj, [1, 12, 24])
+    assert worst["LBS"] < 1e-5 and worst["DQS"] < 1e-4, worst
+
+
 def test_unbind_restores_renamed_modifiers():
     obj, _ = bound_tube()
     obj.modifiers[obj.skinkit.armature_modifier].name = "MyArmature"

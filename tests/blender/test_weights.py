@@ -46,6 +46,46 @@ def test_readers_agree_on_the_fixtures():
     assert bpy.data.objects[obj_name].data.users == 1
 
 
+def test_several_chunks_name_clashes_and_a_failing_node_path():
+    from skinkit.blender import runtime
+    harness.open_fixture("03_humanoid")
+    obj = bpy.data.objects["Body"]
+    names = binding.deform_bone_names(obj, binding.armature_modifier(obj).object)
+    assert len(names) > 8
+    saved = weights._CHUNK_FLOATS
+    weights._CHUNK_FLOATS = 1  # 8 groups per evaluation: this rig needs two
+    try:
+        both(obj, names)
+        calls = []
+        original = weights._reader_group
+
+        def failing_second_chunk(chunk):
+            calls.append(chunk)
+            if len(calls) == 2:
+                raise RuntimeError("simulated failure")
+            return original(chunk)
+        weights._reader_group = failing_second_chunk
+        try:
+            fast = weights.read_influences(obj, names, by_nodes=True)  # falls back to the loop
+        finally:
+            weights._reader_group = original
+        assert len(calls) == 2
+        for a, b in zip(fast, weights.read_influences(obj, names, by_nodes=False)):
+            np.testing.assert_array_equal(a, b)
+    finally:
+        weights._CHUNK_FLOATS = saved
+    assert runtime.suspended is False
+    assert not [o for o in bpy.data.objects if o.name.startswith(".SkinKit")]
+    assert not [g for g in bpy.data.node_groups if g.name.startswith(".SkinKit")]
+    # A UV map named like a bound bone: the Named Attribute node would read the
+    # UV map, so the loop must be used, and binding still matches Blender.
+    obj.data.uv_layers.new(name=names[0])
+    obj.data.attributes.new("position_like", 'FLOAT', 'POINT')
+    both(obj, names)
+    worst = harness.max_errors(obj, [10, 20])
+    assert worst["LBS"] < 1e-5 and worst["DQS"] < 1e-4, worst
+
+
 def test_readers_report_nan_and_missing_groups():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]

@@ -33,6 +33,7 @@ def modifiers_muted(objects):
     their matrix_world stale when a parent moves.)"""
     from . import runtime
     saved = [(m, m.show_viewport) for o in objects for m in o.modifiers]
+    suspended = runtime.suspended
     try:
         runtime.suspended = True
         for m, _ in saved:
@@ -41,7 +42,7 @@ def modifiers_muted(objects):
     finally:
         for m, shown in saved:
             m.show_viewport = shown
-        runtime.suspended = False
+        runtime.suspended = suspended
 
 
 def deform_frames(sources, frames, methods):

@@ -75,7 +75,8 @@ def deformer_modifier(obj):
 
 def armature_signature(arm_obj):
     """What the binding depends on in the armature's rest data: every bone's
-    rest matrix, Deform flag and B-Bone segment count (not names)."""
+    rest matrix, Deform flag and B-Bone segment count (not names), and the
+    rest shape of every B-Bone's segments (curve, ease, handles)."""
     bones = arm_obj.data.bones
     matrices = np.empty(len(bones) * 16, dtype=np.float32)
     bones.foreach_get("matrix_local", matrices)
@@ -83,7 +84,13 @@ def armature_signature(arm_obj):
     bones.foreach_get("use_deform", deform)
     segments = np.empty(len(bones), dtype=np.int32)
     bones.foreach_get("bbone_segments", segments)
-    return matrices.tobytes() + deform.tobytes() + segments.tobytes()
+    parts = [matrices.tobytes(), deform.tobytes(), segments.tobytes()]
+    for i in np.flatnonzero(segments > 1):
+        pb = arm_obj.pose.bones.get(bones[int(i)].name)
+        if pb is not None:
+            parts.append(np.array([pb.bbone_segment_matrix(a, rest=True)
+                                   for a in range(int(segments[i]) + 1)], dtype=np.float32).tobytes())
+    return b"".join(parts)
 
 
 def deform_bone_names(obj, arm_obj):

@@ -98,8 +98,8 @@ class SKINKIT_OT_rebind(bpy.types.Operator):
             runtime.forget(obj)
             binding.unbind(obj)
             binding.bind(obj, planned)
+            runtime.adopt(obj, planned.source)  # before the method: its update would build one
             obj.skinkit.method = method
-            runtime.adopt(obj, planned.source)
             done.append(obj)
         return _report_all(self, done, failed, "Rebound")
 

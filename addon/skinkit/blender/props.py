@@ -32,8 +32,9 @@ class SkinKitSettings(bpy.types.PropertyGroup):
                          update=_method_changed)
     max_influences: IntProperty(
         name="Max Influences", default=0, min=0, max=64,
-        description="Keep only this many heaviest bones per vertex (0 keeps all, as the "
-                    "Armature modifier does). Takes effect at the next bind")
+        description="Keep only this many heaviest influences per vertex (0 keeps all, as the "
+                    "Armature modifier does; each B-Bone segment joint counts as one). Takes "
+                    "effect at the next bind")
 
     # Binding state, written by skinkit.bind and cleared by skinkit.unbind.
     bound: BoolProperty(name="Bound", default=False, options={'HIDDEN'})

@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import core, native
 from .bone_slots import BoneSlots
+from . import shape_keys
 from .shape_keys import ShapeKeyRest
 from .weights import WeightError, read_influences
 
@@ -48,21 +49,37 @@ class DeformSource:
         except WeightError as e:
             raise BindError(str(e)) from None
         self.slots = BoneSlots(arm_obj, self.bone_names)
-        shape = ShapeKeyRest(obj)
-        self.shape = shape if shape.present and shape.supported else None
+        # Vertices whose B-Bone split depends on where they are.
+        offsets, bones, _ = self.influences
+        vertex = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
+        on_bbone = np.asarray(self.slots.segments, dtype=np.int64)[bones] > 0 if len(bones) else []
+        self.bbone_vertices = np.unique(vertex[on_bbone]) if len(bones) else np.empty(0, np.int64)
+        self.shape = None
+        self.shape_signature = ()  # never a real signature: read on the first frame
+        self._refresh_shape_keys()
         self.skin = None
-        self.bound_object_to_armature = None
         self._lookup_pose_bones()
         arm_eval = arm_obj.evaluated_get(depsgraph)
-        self._bind(arm_eval, object_to_armature(obj.evaluated_get(depsgraph), arm_eval))
+        obj_eval = obj.evaluated_get(depsgraph)
+        rest = self.shape.rest(self.shape.state(obj, depsgraph)) if self.shape else self.rest
+        self._bind(arm_eval, object_to_armature(obj_eval, arm_eval), rest)
 
     @property
     def num_vertices(self):
         return len(self.rest)
 
-    def _bind(self, arm_eval, to_armature):
-        """(Re)creates the native skin; B-Bone splits depend on to_armature."""
-        positions_armature = self.rest @ to_armature[:3, :3].T + to_armature[:3, 3]
+    def _refresh_shape_keys(self):
+        """Re-reads the shape keys if keys were added, removed or re-related."""
+        sig = shape_keys.signature(self.obj)
+        if sig != self.shape_signature:
+            shape = ShapeKeyRest(self.obj)
+            self.shape = shape if shape.present and shape.supported else None
+            self.shape_signature = sig
+
+    def _bind(self, arm_eval, to_armature, positions):
+        """(Re)creates the native skin. B-Bone splits depend on where the
+        undeformed positions ((V,3), object space) lie in armature space."""
+        positions_armature = positions @ to_armature[:3, :3].T + to_armature[:3, 3]
         offsets, bones, weights = self.slots.split_influences(
             self.armature, *self.influences, positions_armature)
         try:
@@ -72,7 +89,8 @@ class DeformSource:
             raise BindError("Cannot bind '%s': %s" % (self.obj.name, e)) from None
         self.close()
         self.skin = skin
-        self.bound_object_to_armature = to_armature
+        self.split_object_to_armature = to_armature
+        self.split_positions = positions[self.bbone_vertices].copy()
 
     def _lookup_pose_bones(self):
         """Indices of the bound bones in the armature's pose bones."""
@@ -104,10 +122,15 @@ class DeformSource:
         bone_pose = self.pose_buffer.reshape(-1, 4, 4).transpose(0, 2, 1)[self.pose_index]
         pose = self.slots.pose_matrices(arm_eval, bone_pose.astype(np.float64))
         to_armature = object_to_armature(self.obj.evaluated_get(depsgraph), arm_eval)
-        if self.slots.has_bbones and not np.allclose(to_armature, self.bound_object_to_armature,
-                                                     rtol=0.0, atol=1e-7):
-            self._bind(arm_eval, to_armature)  # B-Bone splits follow the mesh's position
-        shape_state = self.shape.state(self.obj) if self.shape is not None else None
+        self._refresh_shape_keys()
+        shape_state = self.shape.state(self.obj, depsgraph) if self.shape is not None else None
+        if self.slots.has_bbones:
+            # The split follows the mesh: its place relative to the armature, and
+            # its shape keys where they move B-Bone vertices.
+            positions = self.shape.rest(shape_state) if shape_state is not None else self.rest
+            if not (np.allclose(to_armature, self.split_object_to_armature, rtol=0.0, atol=1e-7)
+                    and np.array_equal(positions[self.bbone_vertices], self.split_positions)):
+                self._bind(arm_eval, to_armature, positions)
         return pose, to_armature, shape_state
 
     def deform(self, method, inputs, out, offsets=False):

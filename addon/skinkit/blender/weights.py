@@ -91,27 +91,35 @@ def _reader_group(names):
     return group
 
 
+def _nodes_can_read(mesh, names):
+    """The Named Attribute node reads an attribute by name, so a group whose
+    name an attribute or UV map also uses (or our own 'skinkit_w*' names)
+    must go through the loop."""
+    taken = {a.name for a in mesh.attributes} | {uv.name for uv in mesh.uv_layers}
+    return not any(n in taken or n.startswith("skinkit_w") for n in names)
+
+
 def _by_nodes(obj, names):
     """(vertex, slot, weight) entries through a temporary Geometry Nodes evaluation."""
-    _group_indices(obj, names)  # the same error as by_loop for a missing group
     from . import runtime
     mesh = obj.data
     count = len(mesh.vertices)
-    scene = bpy.context.scene
     vertices, slots, values = [], [], []
     buffer = np.empty(count, dtype=np.float32)
     chunk_size = int(np.clip(_CHUNK_FLOATS // max(count, 1), 8, 64))
     suspended = runtime.suspended
-    runtime.suspended = True  # the temporary object shares the mesh: no live updates meanwhile
-    reader = bpy.data.objects.new(".SkinKit Weight Reader", mesh)
-    group = None
+    reader = group = None
     try:
-        scene.collection.objects.link(reader)
+        runtime.suspended = True  # the temporary object shares the mesh: no live updates meanwhile
+        reader = bpy.data.objects.new(".SkinKit Weight Reader", mesh)
+        bpy.context.scene.collection.objects.link(reader)
         modifier = reader.modifiers.new("read", 'NODES')
         for start in range(0, len(names), chunk_size):
             chunk = names[start:start + chunk_size]
             if group is not None:
+                modifier.node_group = None
                 bpy.data.node_groups.remove(group)
+                group = None
             group = _reader_group(chunk)
             modifier.node_group = group
             evaluated = reader.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
@@ -125,13 +133,26 @@ def _by_nodes(obj, names):
                 slots.append(np.full(len(nz), start + i, dtype=np.int64))
                 values.append(buffer[nz].copy())
     finally:
-        bpy.data.objects.remove(reader)
-        if group is not None:
-            bpy.data.node_groups.remove(group)
-        runtime.suspended = suspended
+        try:
+            if reader is not None:
+                bpy.data.objects.remove(reader)
+            if group is not None:
+                bpy.data.node_groups.remove(group)
+        finally:
+            runtime.suspended = suspended
     if not vertices:
         return np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.float32)
     return np.concatenate(vertices), np.concatenate(slots), np.concatenate(values)
+
+
+def _read(obj, names, by_nodes):
+    _group_indices(obj, names)  # a missing group: the same error from either reader
+    if by_nodes and _nodes_can_read(obj.data, names):
+        try:
+            return _by_nodes(obj, names)
+        except Exception as e:  # any surprise in the node path: the loop is always right
+            print("SkinKit: reading weights through nodes failed (%s); using the slower loop" % e)
+    return _by_loop(obj, names)
 
 
 def read_influences(obj, bone_names, by_nodes=False):
@@ -139,7 +160,7 @@ def read_influences(obj, bone_names, by_nodes=False):
     bone_names, weights (nnz,) float32) from the vertex groups named in
     bone_names; other groups are skipped, and so are zero weights.
     Raises WeightError for a missing group or a NaN or negative weight."""
-    vertex, slot, weight = (_by_nodes if by_nodes else _by_loop)(obj, list(bone_names))
+    vertex, slot, weight = _read(obj, list(bone_names), by_nodes)
     bad = np.flatnonzero(~np.isfinite(weight) | (weight < 0))
     if bad.size:
         entry = int(bad[np.argmin(vertex[bad])])
