@@ -58,8 +58,17 @@ def assert_same_picture(a, b):
 def test_still_and_animation_renders_match_the_armature_modifier():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]
-    # Known gap: with animated shape keys an animation render does not match
-    # yet (see the README); this test covers the plain case.
+    # An animated shape key: the render pipeline evaluates its own depsgraph,
+    # whose key values SkinKit must read (the original's are not updated there).
+    obj.shape_key_add(name="Basis")
+    swell = obj.shape_key_add(name="Swell", from_mix=False)
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    swell.data.foreach_get("co", co)
+    co[1::3] *= 1.8
+    swell.data.foreach_set("co", co)
+    for frame, value in ((1, 0.0), (20, 1.0)):
+        swell.value = value
+        swell.keyframe_insert("value", frame=frame)
     folder = setup_render()
     blender_bent = render_still(folder, "armature_20", 20)
     blender_rest = render_still(folder, "armature_1", 1)

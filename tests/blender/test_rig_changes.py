@@ -110,7 +110,9 @@ def test_deformer_removed_gives_a_message_and_rest():
     obj.modifiers.remove(obj.modifiers[obj.skinkit.deformer_modifier])
     bpy.context.scene.frame_set(10)
     assert "removed or applied" in runtime.status(obj), runtime.status(obj)
-    assert obj.data.attributes.get("skinkit_offset") is None
+    written = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    obj.data.attributes["skinkit_position"].data.foreach_get("vector", written)
+    np.testing.assert_allclose(written.reshape(-1, 3), harness.rest_positions(obj), atol=1e-6)
     harness.select_only(obj)
     assert bpy.ops.skinkit.unbind() == {'FINISHED'}  # and cleans up
     assert [(m.type, m.show_viewport) for m in obj.modifiers] == [('ARMATURE', True)]

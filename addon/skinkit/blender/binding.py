@@ -16,7 +16,7 @@ from . import compat
 from .source import BindError, DeformSource
 
 NODE_GROUP = "SkinKit Deform"
-ATTRIBUTE = "skinkit_offset"
+ATTRIBUTE = "skinkit_position"
 MODIFIER = "SkinKit"
 
 
@@ -128,10 +128,12 @@ def limitations(obj):
 # --- the modifier stack ----------------------------------------------------
 
 def deformer_node_group():
-    """The shared node group: Set Position offset by the point attribute that
-    SkinKit writes. A missing attribute reads as zero, so the mesh shows its
-    rest shape when SkinKit removes the attribute (on an error). Opened
-    without the add-on, the file shows the offsets it was saved with."""
+    """The shared node group: Set Position to the point attribute SkinKit
+    writes, the deformed positions in object space. Absolute positions, not
+    offsets from the modifier's input, so the result does not depend on how
+    Blender evaluated that input (a render's depsgraph, for one). On an error
+    SkinKit writes the rest shape there; opened without the add-on, the file
+    shows the positions it was saved with."""
     group = bpy.data.node_groups.get(NODE_GROUP)
     if group is not None and group.bl_idname == 'GeometryNodeTree':
         return group
@@ -139,16 +141,17 @@ def deformer_node_group():
     nodes, links = group.nodes, group.links
     group_in = nodes.new('NodeGroupInput')
     group_out = nodes.new('NodeGroupOutput')
-    offset = nodes.new('GeometryNodeInputNamedAttribute')
-    offset.data_type = 'FLOAT_VECTOR'
-    offset.inputs["Name"].default_value = ATTRIBUTE
+    positions = nodes.new('GeometryNodeInputNamedAttribute')
+    positions.data_type = 'FLOAT_VECTOR'
+    positions.inputs["Name"].default_value = ATTRIBUTE
     set_position = nodes.new('GeometryNodeSetPosition')
     group_in.location = (-400, 0)
-    offset.location = (-400, -150)
+    positions.location = (-400, -150)
     set_position.location = (-100, 0)
     group_out.location = (150, 0)
     links.new(group_in.outputs[0], set_position.inputs["Geometry"])
-    links.new(compat.named_attribute_output(offset, 'FLOAT_VECTOR'), set_position.inputs["Offset"])
+    links.new(compat.named_attribute_output(positions, 'FLOAT_VECTOR'),
+              set_position.inputs["Position"])
     links.new(set_position.outputs[0], group_out.inputs[0])
     return group
 
@@ -249,9 +252,16 @@ def bind(obj, planned=None):
     compat.move_modifier(obj, deformer.name, obj.modifiers.find(mod.name) + 1)
     mod.show_viewport = False
     mod.show_render = False
-    compat.float_vector_attribute(mesh, ATTRIBUTE)
+    write_positions(mesh, planned.source.rest)  # the rest shape until the first deform
     s.bound = True
     return planned
+
+
+def write_positions(mesh, positions):
+    """Writes (V,3) float32 object-space positions into SkinKit's attribute."""
+    attr = compat.float_vector_attribute(mesh, ATTRIBUTE)
+    attr.data.foreach_set("vector", positions.reshape(-1))
+    mesh.update_tag()
 
 
 def unbind(obj):

@@ -14,8 +14,8 @@ import traceback
 import bpy
 import numpy as np
 
-from . import binding, compat
-from .source import BindError, DeformSource
+from . import binding
+from .source import BindError, DeformSource, rest_positions
 
 
 def _topology_changed(obj, bound_vertices):
@@ -82,6 +82,7 @@ class _Cache:
 suspended = False  # True while a bake drives the frames itself
 _caches = {}    # object name -> _Cache
 _messages = {}  # object name -> last error text (absent when fine)
+_rested = {}    # object name -> vertex count, while SkinKit shows it at rest after an error
 
 
 def status(obj):
@@ -95,6 +96,7 @@ def clear():
         cache.close()
     _caches.clear()
     _messages.clear()
+    _rested.clear()
 
 
 def adopt(obj, source):
@@ -110,6 +112,7 @@ def forget(obj):
     if cache is not None:
         cache.close()
     _messages.pop(obj.name, None)
+    _rested.pop(obj.name, None)
 
 
 def _report(obj, message):
@@ -119,14 +122,16 @@ def _report(obj, message):
 
 
 def _to_rest(obj, cache):
-    """Shows the rest shape (SkinKit's modifier reads a missing attribute as
-    zero). Tags the mesh only if something changed, so that an error that
-    persists does not feed depsgraph updates back into this handler forever."""
+    """Shows the mesh's rest shape through SkinKit's modifier. Writes only if
+    the mesh is not already shown at rest (vertex count included), so that an
+    error that persists does not keep tagging the mesh for updates."""
     if cache is not None:
         cache.last_state = None
-    if obj.data.attributes.get(binding.ATTRIBUTE) is not None:
-        compat.remove_attribute(obj.data, binding.ATTRIBUTE)
-        obj.data.update_tag()
+    mesh = obj.data
+    if _rested.get(obj.name) == len(mesh.vertices):
+        return
+    binding.write_positions(mesh, rest_positions(mesh))
+    _rested[obj.name] = len(mesh.vertices)
 
 
 def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False):
@@ -202,11 +207,9 @@ def _deform(obj, cache, depsgraph, scene, structure):
     attr = mesh.attributes.get(binding.ATTRIBUTE)
     if state == cache.last_state and attr is not None:
         return
-    source.deform(s.method, inputs, cache.out, offsets=True)
-    if attr is None:
-        attr = compat.float_vector_attribute(mesh, binding.ATTRIBUTE)
-    attr.data.foreach_set("vector", cache.out.reshape(-1))
-    mesh.update_tag()
+    source.deform(s.method, inputs, cache.out)
+    binding.write_positions(mesh, cache.out)
+    _rested.pop(obj.name, None)
     cache.last_state = state
     cache.needs_check = False
     _messages.pop(obj.name, None)
@@ -229,6 +232,7 @@ def update_scene(scene, depsgraph, structure=True, fast_read=False):
         cache = _caches.pop(name)
         cache.close()
         _messages.pop(name, None)
+        _rested.pop(name, None)
 
 
 def request_update(obj):
