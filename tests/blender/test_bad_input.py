@@ -77,6 +77,8 @@ def test_flipping_normals_is_not_a_topology_change():
 
 def test_edited_rest_shape_is_picked_up_after_edit_mode():
     obj, _ = bound_tube()
+    # In Edit Mode the deformer is off, so the edit shows as it is made.
+    assert not obj.modifiers[obj.skinkit.deformer_modifier].show_in_editmode
     bpy.context.view_layer.objects.active = obj
     bpy.ops.object.mode_set(mode='EDIT')
     bm = bmesh.from_edit_mesh(obj.data)

@@ -246,8 +246,10 @@ def bind(obj, planned=None):
 
     deformer = obj.modifiers.new(MODIFIER, 'NODES')
     deformer.node_group = deformer_node_group()
-    deformer.show_in_editmode = mod.show_in_editmode
-    deformer.show_on_cage = mod.show_on_cage
+    # Off in Edit Mode whatever the Armature modifier had: SkinKit does not
+    # deform while the mesh is edited, and stale positions would hide the edits.
+    deformer.show_in_editmode = False
+    deformer.show_on_cage = False
     s.deformer_modifier = deformer.name
     compat.move_modifier(obj, deformer.name, obj.modifiers.find(mod.name) + 1)
     mod.show_viewport = False
