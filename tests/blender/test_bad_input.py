@@ -92,6 +92,32 @@ def test_edited_rest_shape_is_picked_up_after_edit_mode():
     np.testing.assert_allclose(got, harness.armature_modifier_now(obj), atol=1e-5)
 
 
+def test_rest_during_an_error_includes_shape_keys_and_survives_a_lost_attribute():
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    obj.shape_key_add(name="Basis")
+    swell = obj.shape_key_add(name="Swell", from_mix=False)
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    swell.data.foreach_get("co", co)
+    keyed = co.reshape(-1, 3).copy()
+    keyed[:, 0] *= 1.8
+    swell.data.foreach_set("co", keyed.reshape(-1))
+    swell.value = 0.5
+    harness.bind(obj)
+    bpy.context.scene.frame_set(20)
+    bpy.data.objects["Armature"].data.bones["Lower"].name = "Other"
+    bpy.context.view_layer.update()
+    basis = harness.rest_positions(obj)
+    expected = basis + 0.5 * (keyed - basis)
+    np.testing.assert_allclose(harness.evaluated_positions(obj), expected, atol=1e-5)
+    swell.value = 1.0  # a key changed during the error shows too
+    bpy.context.view_layer.update()
+    np.testing.assert_allclose(harness.evaluated_positions(obj), keyed, atol=1e-5)
+    obj.data.attributes.remove(obj.data.attributes["skinkit_position"])
+    bpy.context.view_layer.update()  # lost attribute: rewritten, not all vertices at the origin
+    np.testing.assert_allclose(harness.evaluated_positions(obj), keyed, atol=1e-5)
+
+
 def test_armature_deleted():
     obj, arm = bound_tube()
     bpy.data.objects.remove(arm)

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The live deformer: per bound object, a cache built once (native skin,
 bone lookup, buffers) and an update that gathers the pose, deforms natively
-and writes the offsets SkinKit's Geometry Nodes modifier applies.
+and writes the positions SkinKit's Geometry Nodes modifier sets.
 
 Nothing here is saved: after loading a file or undoing, caches are rebuilt
 from Object.skinkit and the mesh. Errors never raise out of an update: the
@@ -15,6 +15,8 @@ import bpy
 import numpy as np
 
 from . import binding
+from . import shape_keys
+from .shape_keys import ShapeKeyRest
 from .source import BindError, DeformSource, rest_positions
 
 
@@ -82,7 +84,7 @@ class _Cache:
 suspended = False  # True while a bake drives the frames itself
 _caches = {}    # object name -> _Cache
 _messages = {}  # object name -> last error text (absent when fine)
-_rested = {}    # object name -> vertex count, while SkinKit shows it at rest after an error
+_rested = {}    # object name -> what _to_rest last showed, while an error lasts
 
 
 def status(obj):
@@ -121,17 +123,25 @@ def _report(obj, message):
     _messages[obj.name] = message
 
 
-def _to_rest(obj, cache):
-    """Shows the mesh's rest shape through SkinKit's modifier. Writes only if
-    the mesh is not already shown at rest (vertex count included), so that an
-    error that persists does not keep tagging the mesh for updates."""
+def _to_rest(obj, cache, depsgraph):
+    """Shows the mesh's undeformed shape (after its shape keys) through
+    SkinKit's modifier. Writes only when what is shown would change (vertex
+    count, shape-key values, attribute gone), so that an error that persists
+    does not keep tagging the mesh for updates."""
     if cache is not None:
         cache.last_state = None
     mesh = obj.data
-    if _rested.get(obj.name) == len(mesh.vertices):
+    keys = shape_keys.state(obj, depsgraph)
+    key = (len(mesh.vertices), None if keys is None else (keys[0].tobytes(), keys[1]))
+    if _rested.get(obj.name) == key and mesh.attributes.get(binding.ATTRIBUTE) is not None:
         return
-    binding.write_positions(mesh, rest_positions(mesh))
-    _rested[obj.name] = len(mesh.vertices)
+    positions = rest_positions(mesh)
+    if keys is not None:
+        shape = ShapeKeyRest(obj)
+        if shape.supported:
+            positions = shape.rest(keys)
+    binding.write_positions(mesh, positions)
+    _rested[obj.name] = key
 
 
 def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False):
@@ -163,22 +173,25 @@ def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False):
             cache = _caches[obj.name] = _Cache(obj, depsgraph, fast_read=fast_read)
         if cache.failure:
             _report(obj, cache.failure)
-            _to_rest(obj, cache)
+            _to_rest(obj, cache, depsgraph)
             return
         _deform(obj, cache, depsgraph, scene or bpy.context.scene, structure)
     except BindError as e:
         _report(obj, str(e))
-        _to_rest(obj, cache)
+        _to_rest(obj, cache, depsgraph)
         if cache is not None:
             cache.needs_check = True
     except ValueError as e:  # the native library refused this frame's input
         _report(obj, "Cannot deform '%s': %s" % (obj.name, e))
-        _to_rest(obj, cache)
+        _to_rest(obj, cache, depsgraph)
     except Exception as e:  # a handler must never raise into Blender
         if obj.name not in _messages:
             traceback.print_exc()
         _report(obj, "SkinKit internal error on '%s': %s" % (obj.name, e))
-        _to_rest(obj, cache)
+        try:
+            _to_rest(obj, cache, depsgraph)
+        except Exception:
+            traceback.print_exc()
 
 
 def _deform(obj, cache, depsgraph, scene, structure):

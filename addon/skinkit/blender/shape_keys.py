@@ -34,6 +34,24 @@ def signature(obj):
                   for kb in key.key_blocks))
 
 
+def state(obj, depsgraph):
+    """What a frame's shape depends on: (effective key values, 0 for muted
+    ones, float32; pinned key index or -1), read from the evaluated key. None
+    when the mesh has no shape keys."""
+    key = obj.data.shape_keys
+    if key is None or not len(key.key_blocks):
+        return None
+    blocks = key.evaluated_get(depsgraph).key_blocks
+    mutes = [kb.mute for kb in blocks]
+    vals = np.array([0.0 if m else kb.value for m, kb in zip(mutes, blocks)], dtype=np.float32)
+    pinned = -1
+    if obj.show_only_shape_key:
+        pinned = min(max(obj.active_shape_key_index, 0), len(mutes) - 1)
+        if mutes[pinned]:
+            pinned = list(key.key_blocks).index(key.reference_key)
+    return vals, pinned
+
+
 class ShapeKeyRest:
     """Snapshot of obj's shape keys. `supported` is False for absolute keys
     (binding.limitations() says so); `present` is False when there are none."""
@@ -70,18 +88,7 @@ class ShapeKeyRest:
         self._computed = None  # the state self.out holds
 
     def state(self, obj, depsgraph):
-        """What this frame's shape depends on: (effective key values, 0 for
-        muted ones, float32; pinned key index or -1)."""
-        key = obj.data.shape_keys
-        blocks = key.evaluated_get(depsgraph).key_blocks
-        mutes = [kb.mute for kb in blocks]
-        vals = np.array([0.0 if m else kb.value for m, kb in zip(mutes, blocks)], dtype=np.float32)
-        pinned = -1
-        if obj.show_only_shape_key:
-            pinned = min(max(obj.active_shape_key_index, 0), len(self.names) - 1)
-            if mutes[pinned]:
-                pinned = self.reference
-        return vals, pinned
+        return state(obj, depsgraph)
 
     def rest(self, state):
         """(V,3) float32 undeformed shape for a state() (a reused buffer,

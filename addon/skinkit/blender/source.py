@@ -133,7 +133,7 @@ class DeformSource:
                 self._bind(arm_eval, to_armature, positions)
         return pose, to_armature, shape_state
 
-    def deform(self, method, inputs, out, offsets=False):
+    def deform(self, method, inputs, out):
         """Deforms into out ((V,3) float32) from frame_inputs()."""
         pose, to_armature, shape_state = inputs
         try:
@@ -141,8 +141,7 @@ class DeformSource:
         except np.linalg.LinAlgError:
             raise BindError("'%s' or its armature has a zero scale" % self.obj.name) from None
         rest = self.shape.rest(shape_state) if shape_state is not None else None
-        self.skin.deform(method, pose, to_armature, from_armature, offsets=offsets, out=out,
-                         rest_positions=rest)
+        self.skin.deform(method, pose, to_armature, from_armature, out=out, rest_positions=rest)
         return out
 
     def close(self):
