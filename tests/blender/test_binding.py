@@ -232,6 +232,24 @@ def test_linked_library_objects_are_refused():
     harness.expect_error(lambda: harness.bind(obj), "linked from a library")
 
 
+def test_sculpted_rest_shape_is_picked_up_on_leaving_sculpt_mode():
+    obj, _ = open_tube()
+    harness.bind(obj)
+    bpy.context.scene.frame_set(24)
+    before = harness.evaluated_positions(obj)
+    bpy.ops.object.mode_set(mode='SCULPT')
+    bpy.context.view_layer.update()
+    co = harness.rest_positions(obj).astype(np.float32)
+    co[:, 1] *= 1.5  # what strokes do: move the mesh's own vertices
+    obj.data.vertices.foreach_set("co", co.reshape(-1))
+    obj.data.update()
+    bpy.ops.object.mode_set(mode='OBJECT')
+    bpy.context.view_layer.update()
+    after = harness.evaluated_positions(obj)
+    assert np.abs(after - before).max() > 0.05
+    np.testing.assert_allclose(after, harness.armature_modifier_now(obj), atol=1e-5)
+
+
 def test_packaged_zip_has_the_addon_and_library_under_skinkit():
     import zipfile
     build = os.environ.get("BLENDER_USER_SCRIPTS")
