@@ -63,6 +63,27 @@ def armature_modifier_truth(obj, preserve_volume, frame_list):
     return out
 
 
+def add_shape_key(obj, name, shape):
+    """Adds a shape key (and a Basis first if there is none) whose (V,3)
+    coordinates are shape(basis coordinates); returns (key block, coordinates)."""
+    if obj.data.shape_keys is None:
+        obj.shape_key_add(name="Basis")
+    block = obj.shape_key_add(name=name, from_mix=False)
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    block.data.foreach_get("co", co)
+    keyed = np.ascontiguousarray(shape(co.reshape(-1, 3).copy()), dtype=np.float32)
+    block.data.foreach_set("co", keyed.reshape(-1))
+    return block, keyed
+
+
+def scale_axis(axis, factor):
+    """A shape for add_shape_key: coordinates scaled along one axis."""
+    def shape(co):
+        co[:, axis] *= factor
+        return co
+    return shape
+
+
 def select_only(obj):
     for o in bpy.context.view_layer.objects:
         o.select_set(o == obj)

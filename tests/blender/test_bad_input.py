@@ -95,13 +95,7 @@ def test_edited_rest_shape_is_picked_up_after_edit_mode():
 def test_rest_during_an_error_includes_shape_keys_and_survives_a_lost_attribute():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]
-    obj.shape_key_add(name="Basis")
-    swell = obj.shape_key_add(name="Swell", from_mix=False)
-    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
-    swell.data.foreach_get("co", co)
-    keyed = co.reshape(-1, 3).copy()
-    keyed[:, 0] *= 1.8
-    swell.data.foreach_set("co", keyed.reshape(-1))
+    swell, keyed = harness.add_shape_key(obj, "Swell", harness.scale_axis(0, 1.8))
     swell.value = 0.5
     harness.bind(obj)
     bpy.context.scene.frame_set(20)

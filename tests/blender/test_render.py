@@ -60,12 +60,7 @@ def test_still_and_animation_renders_match_the_armature_modifier():
     obj = bpy.data.objects["Tube"]
     # An animated shape key: the render pipeline evaluates its own depsgraph,
     # whose key values SkinKit must read (the original's are not updated there).
-    obj.shape_key_add(name="Basis")
-    swell = obj.shape_key_add(name="Swell", from_mix=False)
-    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
-    swell.data.foreach_get("co", co)
-    co[1::3] *= 1.8
-    swell.data.foreach_set("co", co)
+    swell, _ = harness.add_shape_key(obj, "Swell", harness.scale_axis(1, 1.8))
     for frame, value in ((1, 0.0), (20, 1.0)):
         swell.value = value
         swell.keyframe_insert("value", frame=frame)

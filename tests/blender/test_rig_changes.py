@@ -82,12 +82,8 @@ def test_bbones_with_shape_keys_split_on_the_keyed_shape():
     obj = bpy.data.objects["Tube"]
     arm = bpy.data.objects["Armature"]
     arm.data.bones["Lower"].bbone_segments = 5
-    obj.shape_key_add(name="Basis")
-    slide = obj.shape_key_add(name="Slide", from_mix=False)
-    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
-    slide.data.foreach_get("co", co)
-    co[2::3] += 0.25  # moves vertices along the bone: other segments take them
-    slide.data.foreach_set("co", co)
+    # Moves vertices along the bone: other segments take them.
+    slide, _ = harness.add_shape_key(obj, "Slide", lambda co: co + np.float32([0.0, 0.0, 0.25]))
     for frame, value in ((1, 0.0), (24, 1.0)):
         slide.value = value
         slide.keyframe_insert("value", frame=frame)
