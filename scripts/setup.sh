@@ -2,11 +2,23 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Installs what SkinKit needs from Debian 12's packages (only what is missing),
 # then configures and builds into build/. Run as root or with sudo available.
+# usage: scripts/setup.sh [--with-bpy]
+#   --with-bpy  also make one virtual environment per Blender-as-a-module
+#               version in SKINKIT_BPY_VERSIONS (default "4.5 5.0") under
+#               build/bpy/VERSION, for the Blender tests on those versions
+#               (SKINKIT_BPY_VERSIONS="" for none).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+with_bpy=0
+[ "${1:-}" = "--with-bpy" ] && with_bpy=1
+
 PACKAGES=(cmake make g++ blender libglm-dev libgtest-dev libbenchmark-dev python3-numpy python3-pytest
           xvfb xauth libgl1-mesa-dri)
+# PyPI's bpy wheels: CPython 3.11 in a venv, and the X/GL libraries they link.
+BPY_PACKAGES=(python3.11 python3.11-venv libgl1 libglx0 libice6 libsm6 libx11-6 libxext6 libxfixes3
+              libxi6 libxkbcommon0 libxrender1)
+[ $with_bpy -eq 1 ] && PACKAGES+=("${BPY_PACKAGES[@]}")
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -17,6 +29,12 @@ if [ ${#missing[@]} -gt 0 ]; then
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
   $sudo apt-get update
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends "${missing[@]}"
+fi
+
+bpy_versions=${SKINKIT_BPY_VERSIONS-4.5 5.0}
+if [ $with_bpy -eq 1 ] && [ -n "$bpy_versions" ]; then
+  # shellcheck disable=SC2086  # one argument per version
+  scripts/setup-bpy.sh $bpy_versions
 fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release

@@ -1,8 +1,23 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Every test: set up and build, then ctest (C++ unit tests, plain-Python tests,
-# Blender background tests). Extra arguments go to ctest, e.g. -L cpp.
+# Every test: set up and build (with one Blender-as-a-module environment per
+# tested release, see scripts/setup.sh), then ctest: C++ unit tests,
+# plain-Python tests, and the Blender tests on every Blender version.
+# Extra arguments go to ctest, e.g. -L cpp or -L blender-4.5.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+scripts/setup.sh --with-bpy
+
+echo "Blender versions under test:"
+echo "  $(blender --version 2>/dev/null | head -n 1) (binary)"
+for dir in build/bpy/*/; do
+  [ -d "$dir" ] || continue
+  version=$(basename "$dir")
+  if [ -e "$dir/SKIPPED" ]; then
+    echo "  Blender $version: SKIPPED: $(cat "$dir/SKIPPED")"
+  else
+    echo "  Blender $("$dir/bin/python" -c 'import importlib.metadata as m; print(m.version("bpy"))') (bpy module)"
+  fi
+done
+
 ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"

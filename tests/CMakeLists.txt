@@ -27,7 +27,36 @@ foreach(script ${SKINKIT_BLENDER_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME blender_${name}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh ${SKINKIT_BLENDER} ${CMAKE_BINARY_DIR} ${script})
-  set_tests_properties(blender_${name} PROPERTIES LABELS blender TIMEOUT 600)
+  set_tests_properties(blender_${name} PROPERTIES LABELS "blender;blender-binary" TIMEOUT 600)
+endforeach()
+
+# The same scripts on official Blender as a Python module (PyPI's bpy), one
+# virtual environment per version in build/bpy/VERSION (scripts/setup.sh
+# --with-bpy makes them). A version that could not be installed leaves
+# build/bpy/VERSION/SKIPPED: its one test reports the reason and is skipped.
+file(GLOB SKINKIT_BPY_DIRS LIST_DIRECTORIES true ${CMAKE_BINARY_DIR}/bpy/*)
+foreach(dir ${SKINKIT_BPY_DIRS})
+  get_filename_component(version ${dir} NAME)
+  string(REPLACE "." "" tag ${version})
+  if(EXISTS ${dir}/SKIPPED)
+    file(READ ${dir}/SKIPPED reason)
+    string(STRIP "${reason}" reason)
+    message(STATUS "Blender ${version} (bpy) tests skipped: ${reason}")
+    add_test(NAME blender${tag}_skipped
+      COMMAND sh -c "echo \"Blender ${version} skipped: $1\"; exit 77" sh "${reason}")
+    set_tests_properties(blender${tag}_skipped PROPERTIES LABELS "blender;blender-${version}"
+      SKIP_RETURN_CODE 77)
+  elseif(EXISTS ${dir}/bin/python)
+    message(STATUS "Blender ${version} (bpy) tests: ${dir}")
+    foreach(script ${SKINKIT_BLENDER_TESTS})
+      get_filename_component(name ${script} NAME_WE)
+      add_test(NAME blender${tag}_${name}
+        COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh bpy:${dir}/bin/python
+                ${CMAKE_BINARY_DIR} ${script})
+      set_tests_properties(blender${tag}_${name} PROPERTIES LABELS "blender;blender-${version}"
+        TIMEOUT 600)
+    endforeach()
+  endif()
 endforeach()
 
 # UI tests: the real Blender window under Xvfb with Mesa's software OpenGL.

@@ -15,6 +15,41 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 FIXTURES = os.path.join(ROOT, "blend_fixtures")
 
 
+BPY_RUNNER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "bpy_runner.py")
+
+
+def module_mode():
+    """True under PyPI's bpy (Blender as a Python module), which has no binary."""
+    return not bpy.app.binary_path
+
+
+def blender_command(script, args=(), blend=None, addons=()):
+    """argv that runs script in a new background Blender of the same version
+    as this one: the binary, or this Python with bpy through bpy_runner.py."""
+    if module_mode():
+        cmd = [sys.executable, BPY_RUNNER]
+        if addons:
+            cmd += ["--addons", ",".join(addons)]
+        if blend:
+            cmd += ["--file", blend]
+        return cmd + [script, "--"] + list(args)
+    cmd = [bpy.app.binary_path, "-b", "--factory-startup", "-noaudio", "--python-exit-code", "1"]
+    if blend:
+        cmd.append(blend)
+    if addons:
+        cmd += ["--addons", ",".join(addons)]
+    return cmd + ["--python", script, "--"] + list(args)
+
+
+def factory_reset():
+    """File > New with factory settings. The binary keeps add-ons enabled on
+    its command line; Blender as a module does not, so enable ours again."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    if module_mode():
+        import addon_utils
+        addon_utils.enable("skinkit", default_set=True)
+
+
 def fixture_path(name):
     return os.path.join(FIXTURES, name + ".blend")
 

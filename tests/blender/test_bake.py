@@ -55,15 +55,53 @@ def test_pc2_loads_in_mesh_cache_modifier():
         np.testing.assert_allclose(harness.evaluated_positions(obj), baked[f], atol=1e-6)
 
 
+def world_positions(obj):
+    co = harness.evaluated_positions(obj)
+    m = np.array(obj.matrix_world)
+    return co @ m[:3, :3].T + m[:3, 3]
+
+
+def test_alembic_export_matches_the_live_deformer():
+    from skinkit.blender import compat
+    harness.open_fixture("02_twist_forearm")
+    obj = bpy.data.objects["Forearm"]
+    if not compat.has_alembic():
+        try:
+            bake.export_alembic([obj], "/nonexistent.abc", 1, 2)
+        except bake.BindError as e:
+            assert "without Alembic" in str(e)
+            print("SKIP this Blender (%s) has no Alembic: checked the message only"
+                  % bpy.app.version_string)
+            return
+        raise AssertionError("export_alembic without Alembic support must fail clearly")
+    harness.bind(obj)
+    obj.skinkit.method = 'DQS'
+    scene = bpy.context.scene
+    frames = (1, 12, 24)
+    live = {}
+    for f in frames:
+        scene.frame_set(f)
+        live[f] = world_positions(obj)
+    assert np.abs(live[24] - live[1]).max() > 0.1, "the fixture must move"
+    path = os.path.join(os.path.dirname(harness.temp_blend("x")), "forearm.abc")
+    bake.export_alembic([obj], path, 1, 24)
+    for o in list(bpy.data.objects):
+        bpy.data.objects.remove(o)
+    assert bpy.ops.wm.alembic_import(filepath=path, as_background_job=False) == {'FINISHED'}
+    imported = next(o for o in bpy.data.objects if o.type == 'MESH')
+    for f in frames:
+        scene.frame_set(f)
+        np.testing.assert_allclose(world_positions(imported), live[f], atol=1e-5)
+
+
 def test_main_job_script_runs_and_reports_agreement():
     build = os.environ["BLENDER_USER_SCRIPTS"]
     out = os.path.dirname(harness.temp_blend("x"))
     env = dict(os.environ)
     result = subprocess.run(
-        [bpy.app.binary_path, "-b", "--factory-startup", "-noaudio", "--python-exit-code", "1",
-         harness.fixture_path("02_twist_forearm"), "--addons", "skinkit",
-         "--python", os.path.join(harness.ROOT, "scripts", "bake_compare.py"),
-         "--", "--frames", "1-24", "--out", out],
+        harness.blender_command(os.path.join(harness.ROOT, "scripts", "bake_compare.py"),
+                                ["--frames", "1-24", "--out", out],
+                                blend=harness.fixture_path("02_twist_forearm"), addons=["skinkit"]),
         capture_output=True, text=True, env=env, timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
     text = result.stdout

@@ -27,7 +27,7 @@ def test_save_and_reload_restores_the_live_deformer():
     path = harness.temp_blend("reload")
     bpy.ops.wm.save_as_mainfile(filepath=path)
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    harness.factory_reset()
     assert "Body" not in bpy.data.objects
     bpy.ops.wm.open_mainfile(filepath=path)
     obj = bpy.data.objects["Body"]

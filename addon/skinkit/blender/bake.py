@@ -61,3 +61,29 @@ def deform_frames(sources, frames, methods):
                 for m in methods:
                     src.deform(m, inputs, outputs[(src.obj.name, m)])
             yield frame, outputs
+
+
+def export_alembic(objects, filepath, frame_start, frame_end):
+    """Exports objects over the frame range through Blender's Alembic exporter,
+    which evaluates each frame with SkinKit's live deformer in the stack.
+    Raises BindError when this Blender has no Alembic support."""
+    from . import compat
+    if not compat.has_alembic():
+        raise BindError("This Blender (%s) is built without Alembic; bake to PC2 instead"
+                        % bpy.app.version_string)
+    view_layer = bpy.context.view_layer
+    saved_active = view_layer.objects.active
+    saved_selection = [o for o in view_layer.objects if o.select_get()]
+    try:
+        for o in view_layer.objects:
+            o.select_set(o in objects)
+        if objects:
+            view_layer.objects.active = objects[0]
+        result = bpy.ops.wm.alembic_export(filepath=filepath, start=frame_start, end=frame_end,
+                                           selected=True, as_background_job=False)
+    finally:
+        for o in view_layer.objects:
+            o.select_set(o in saved_selection)
+        view_layer.objects.active = saved_active
+    if result != {'FINISHED'}:
+        raise BindError("Alembic export to '%s' failed" % filepath)

@@ -83,3 +83,10 @@ def remove_attribute(mesh, name):
     attr = mesh.attributes.get(name)
     if attr is not None:
         mesh.attributes.remove(attr)
+
+
+def has_alembic():
+    """Whether this Blender build can export Alembic (the official builds
+    can; Debian's 3.4 is built without it)."""
+    return bool(getattr(bpy.app.build_options, "alembic", False)) and \
+        hasattr(bpy.ops.wm, "alembic_export")
