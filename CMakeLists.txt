@@ -23,11 +23,21 @@ add_library(skinkit_core STATIC
   cpp/src/influences.cpp
   cpp/src/dual_quaternion.cpp
   cpp/src/skinning.cpp
+  cpp/src/skinning_avx2.cpp
+  cpp/src/skinning_avx512.cpp
+  cpp/src/parallel.cpp
+  cpp/src/cor.cpp
   cpp/src/bound_skin.cpp)
 target_include_directories(skinkit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(skinkit_core PUBLIC glm::glm)
-target_compile_options(skinkit_core PRIVATE -Wall -Wextra -fvisibility=hidden)
-# Portable x86-64 baseline: no -march=native in what we ship.
+target_compile_options(skinkit_core PRIVATE -Wall -Wextra -Wno-psabi -fvisibility=hidden)
+# Portable x86-64 baseline: no -march=native in what we ship. The skinning
+# loops are also built for AVX2+FMA and AVX-512 and chosen at run time
+# (cpp/src/skinning.cpp); only those two files get the wider instruction sets.
+set_source_files_properties(cpp/src/skinning_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+set_source_files_properties(cpp/src/skinning_avx512.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64-v4;-mtune=generic")
+find_package(Threads REQUIRED)
+target_link_libraries(skinkit_core PUBLIC Threads::Threads)
 
 # --- C ABI (the shared library the add-on loads) ---------------------------
 add_library(skinkit SHARED cpp/capi/skinkit_c.cpp)

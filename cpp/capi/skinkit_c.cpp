@@ -2,6 +2,8 @@
 // The C ABI over the C++ core: every entry point catches everything.
 #include "skinkit_c.h"
 
+#include <algorithm>
+#include <atomic>
 #include <new>
 #include <string>
 #include <vector>
@@ -9,7 +11,9 @@
 #include <glm/matrix.hpp>
 
 #include "skinkit/bound_skin.hpp"
+#include "skinkit/cor.hpp"
 #include "skinkit/error.hpp"
+#include "skinkit/parallel.hpp"
 #include "skinkit/skeleton.hpp"
 
 struct skinkit_skin {
@@ -20,6 +24,8 @@ struct skinkit_skin {
 namespace {
 
 thread_local std::string g_last_error;
+std::atomic<int32_t> g_threads{0};
+std::atomic<int32_t> g_isa{-1};
 
 int32_t fail(int32_t status, const char* message) {
   try {
@@ -64,10 +70,12 @@ int32_t skinkit_skin_create(int32_t num_vertices, const float* rest_positions,
                             const float* rest_normals, int32_t num_bones,
                             const double* bind_matrices, const int32_t* influence_offsets,
                             const int32_t* influence_bones, const float* influence_weights,
-                            int32_t max_influences, skinkit_skin** out_skin) {
+                            int32_t max_influences, uint32_t flags, skinkit_skin** out_skin) {
   return guarded([&] {
     require(out_skin != nullptr, "out_skin: null pointer");
     *out_skin = nullptr;
+    require((flags & ~static_cast<uint32_t>(SKINKIT_BIND_SMOOTH_PRUNING)) == 0,
+            "flags: unknown bind flags");
     require(num_vertices == 0 || influence_offsets != nullptr, "influence_offsets: null pointer");
     skinkit::BindDesc desc;
     desc.num_vertices = num_vertices;
@@ -80,7 +88,52 @@ int32_t skinkit_skin_create(int32_t num_vertices, const float* rest_positions,
     desc.influences.bones = influence_bones;
     desc.influences.weights = influence_weights;
     desc.max_influences = max_influences;
+    desc.smooth_pruning = (flags & SKINKIT_BIND_SMOOTH_PRUNING) != 0;
     *out_skin = new skinkit_skin(desc);
+  });
+}
+
+int32_t skinkit_skin_set_blend_factors(skinkit_skin* skin, int32_t num_vertices,
+                                       const float* factors) {
+  return guarded([&] {
+    require(skin != nullptr, "skin: null handle");
+    require(num_vertices == skin->skin.num_vertices(),
+            "blend_factors: the count differs from the bound vertex count");
+    skin->skin.set_blend_factors(factors);
+  });
+}
+
+int32_t skinkit_skin_set_centers(skinkit_skin* skin, int32_t num_vertices, const float* centers) {
+  return guarded([&] {
+    require(skin != nullptr, "skin: null handle");
+    require(num_vertices == skin->skin.num_vertices(),
+            "centers: the count differs from the bound vertex count");
+    skin->skin.set_centers(centers);
+  });
+}
+
+int32_t skinkit_skin_compute_centers(skinkit_skin* skin, int32_t num_triangles,
+                                     const int32_t* triangles, float sigma, float* out_centers,
+                                     int32_t* out_fallback_vertices) {
+  return guarded([&] {
+    require(skin != nullptr, "skin: null handle");
+    const skinkit::BoundSkin& s = skin->skin;
+    const skinkit::PackedInfluences& infl = s.influences();
+    skinkit::CorDesc desc;
+    desc.num_vertices = s.num_vertices();
+    desc.rest_positions = s.rest_positions();
+    desc.num_triangles = num_triangles;
+    desc.triangles = triangles;
+    desc.influences_per_vertex = infl.per_vertex;
+    desc.bones = infl.bones.data();
+    desc.weights = infl.weights.data();
+    if (sigma > 0.0f) desc.sigma = sigma;
+    desc.threads = g_threads.load();
+    std::vector<float> centers(3 * static_cast<size_t>(s.num_vertices()));
+    const skinkit::CorResult result = skinkit::compute_cor_centers(desc, centers.data());
+    skin->skin.set_centers(centers.data());
+    if (out_centers) std::copy(centers.begin(), centers.end(), out_centers);
+    if (out_fallback_vertices) *out_fallback_vertices = result.fallback_vertices;
   });
 }
 
@@ -102,10 +155,12 @@ int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_vertices, int32
 int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
                             const double* pose_matrices, const double* object_to_skeleton,
                             const double* skeleton_to_object, const float* rest_positions,
-                            uint32_t flags, float* out_positions, float* out_normals) {
+                            uint32_t flags, float* out_positions, float* out_normals,
+                            const float* rest_tangents, float* out_tangents) {
   return guarded([&] {
     require(skin != nullptr, "skin: null handle");
-    require((flags & ~static_cast<uint32_t>(SKINKIT_OUTPUT_OFFSETS)) == 0, "flags: unknown bits");
+    require((flags & ~static_cast<uint32_t>(SKINKIT_OUTPUT_OFFSETS | SKINKIT_DQS_SCALE_PIVOT)) == 0,
+            "flags: unknown bits");
     skinkit::DeformDesc desc;
     desc.method = static_cast<skinkit::Method>(method);
     desc.num_bones = num_bones;
@@ -116,7 +171,33 @@ int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bone
     desc.output_offsets = (flags & SKINKIT_OUTPUT_OFFSETS) != 0;
     desc.out_positions = out_positions;
     desc.out_normals = out_normals;
+    desc.rest_tangents = rest_tangents;
+    desc.out_tangents = out_tangents;
+    desc.dqs_scale = (flags & SKINKIT_DQS_SCALE_PIVOT) ? skinkit::DqsScale::kPivot
+                                                       : skinkit::DqsScale::kTwoPhase;
+    desc.threads = g_threads.load();
+    desc.isa = g_isa.load();
     skin->skin.deform(desc);
+  });
+}
+
+int32_t skinkit_configure(int32_t threads, int32_t isa) {
+  return guarded([&] {
+    require(isa >= -1 && isa <= static_cast<int32_t>(skinkit::Isa::kAvx512),
+            "isa: must be -1 (best), 0 (scalar), 1 (AVX2) or 2 (AVX-512)");
+    require(isa < 0 || skinkit::isa_supported(static_cast<skinkit::Isa>(isa)),
+            "isa: this CPU does not support that instruction set");
+    g_threads.store(threads > 0 ? threads : 0);
+    g_isa.store(isa);
+  });
+}
+
+int32_t skinkit_runtime_info(int32_t* isa, int32_t* threads) {
+  return guarded([&] {
+    const int32_t i = g_isa.load();
+    if (isa) *isa = static_cast<int32_t>(i >= 0 ? static_cast<skinkit::Isa>(i) : skinkit::best_isa());
+    const int32_t t = g_threads.load();
+    if (threads) *threads = t > 0 ? t : skinkit::default_thread_count();
   });
 }
 

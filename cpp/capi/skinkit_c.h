@@ -26,7 +26,7 @@ extern "C" {
 
 /* Bumped whenever a signature below changes; the Python gateway refuses a
  * library whose version it does not know. */
-#define SKINKIT_ABI_VERSION 1
+#define SKINKIT_ABI_VERSION 2
 
 enum skinkit_status {
   SKINKIT_OK = 0,
@@ -35,11 +35,26 @@ enum skinkit_status {
   SKINKIT_ERROR_INTERNAL = 3
 };
 
-enum skinkit_method { SKINKIT_METHOD_LBS = 0, SKINKIT_METHOD_DQS = 1 };
+enum skinkit_method {
+  SKINKIT_METHOD_LBS = 0,   /* linear blend skinning */
+  SKINKIT_METHOD_DQS = 1,   /* dual quaternion skinning, bone scale in a linear phase */
+  SKINKIT_METHOD_BLEND = 2, /* per-vertex LBS -> DQS blend (skinkit_skin_set_blend_factors) */
+  SKINKIT_METHOD_COR = 3    /* optimized centers of rotation (skinkit_skin_compute_centers) */
+};
+
+enum skinkit_bind_flags {
+  /* Continuous top-K pruning: subtract the (K+1)-th largest weight from the
+   * kept ones before renormalizing, so limiting influences does not crease. */
+  SKINKIT_BIND_SMOOTH_PRUNING = 1u
+};
 
 enum skinkit_deform_flags {
   /* Write deformed - rest into out_positions instead of deformed positions. */
-  SKINKIT_OUTPUT_OFFSETS = 1u
+  SKINKIT_OUTPUT_OFFSETS = 1u,
+  /* DQS/BLEND with scaled bones: take each bone's scale about the vertex
+   * (Blender 4.0+'s Preserve Volume) instead of the linear phase before the
+   * rigid blend (Kavan et al.; Blender 3.x). */
+  SKINKIT_DQS_SCALE_PIVOT = 2u
 };
 
 typedef struct skinkit_skin skinkit_skin;
@@ -61,6 +76,7 @@ SKINKIT_API const char* skinkit_last_error(void);
  *                 normalized per vertex; a vertex whose total is <= 1e-4
  *                 stays at rest.
  * max_influences: keep the K heaviest per vertex and renormalize; <= 0 keeps all.
+ * flags: skinkit_bind_flags.
  * On success *out_skin owns a new handle (free with skinkit_skin_destroy). */
 SKINKIT_API int32_t skinkit_skin_create(int32_t num_vertices, const float* rest_positions,
                                         const float* rest_normals, int32_t num_bones,
@@ -68,7 +84,29 @@ SKINKIT_API int32_t skinkit_skin_create(int32_t num_vertices, const float* rest_
                                         const int32_t* influence_offsets,
                                         const int32_t* influence_bones,
                                         const float* influence_weights, int32_t max_influences,
-                                        skinkit_skin** out_skin);
+                                        uint32_t flags, skinkit_skin** out_skin);
+
+/* Per-vertex LBS -> DQS factors for SKINKIT_METHOD_BLEND: #V floats, 0 = LBS,
+ * 1 = DQS, clamped to [0, 1]; NaN or infinity is refused. NULL clears them. */
+SKINKIT_API int32_t skinkit_skin_set_blend_factors(skinkit_skin* skin, int32_t num_vertices,
+                                                   const float* factors);
+
+/* Centers of rotation for SKINKIT_METHOD_COR: #V by 3 float, rest object
+ * space (for example saved from skinkit_skin_compute_centers). NULL clears. */
+SKINKIT_API int32_t skinkit_skin_set_centers(skinkit_skin* skin, int32_t num_vertices,
+                                             const float* centers);
+
+/* Computes the optimized centers of rotation (Le & Hodgins 2016) from the
+ * bound rest positions, the packed weights and the mesh's triangles (#T by 3
+ * int32 vertex indices), in parallel, and keeps them in the skin.
+ * sigma: the weight-similarity width (<= 0: the paper's 0.1).
+ * out_centers: #V by 3 float or NULL, receives them (to cache them).
+ * out_fallback_vertices: NULL or the count of vertices that share no two
+ * bones with any triangle and use their own position (COR = LBS there). */
+SKINKIT_API int32_t skinkit_skin_compute_centers(skinkit_skin* skin, int32_t num_triangles,
+                                                 const int32_t* triangles, float sigma,
+                                                 float* out_centers,
+                                                 int32_t* out_fallback_vertices);
 
 /* Frees a handle; NULL is ignored. */
 SKINKIT_API void skinkit_skin_destroy(skinkit_skin* skin);
@@ -88,13 +126,27 @@ SKINKIT_API int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_ver
  *                example after shape keys) instead of the bound rest shape.
  * out_positions: #V by 3 float, mesh object space.
  * out_normals:   #V by 3 float or NULL.
+ * rest_tangents: #V by 3 float or NULL; out_tangents: #V by 3 or NULL (needs
+ *                rest_tangents). Normals follow the inverse transpose of each
+ *                vertex's linear map, tangents the map itself; both unit length.
+ * flags: skinkit_deform_flags.
+ * Runs on the threads and instruction set of skinkit_configure.
  * Not thread-safe for concurrent calls on the same handle. */
 SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
                                         const double* pose_matrices,
                                         const double* object_to_skeleton,
                                         const double* skeleton_to_object,
                                         const float* rest_positions, uint32_t flags,
-                                        float* out_positions, float* out_normals);
+                                        float* out_positions, float* out_normals,
+                                        const float* rest_tangents, float* out_tangents);
+
+/* Threads for deform (<= 0: all cores, or the SKINKIT_THREADS environment
+ * variable) and instruction set (-1: the best this CPU has; 0 scalar
+ * baseline, 1 AVX2, 2 AVX-512; refused if the CPU lacks it). Process-wide. */
+SKINKIT_API int32_t skinkit_configure(int32_t threads, int32_t isa);
+
+/* The instruction set and thread count deform uses now; either may be NULL. */
+SKINKIT_API int32_t skinkit_runtime_info(int32_t* isa, int32_t* threads);
 
 /* model[i] = model[parents[i]] * local[i]; parents[i] in [-1, i).
  * local, out_model: #B row-major 4x4 double (may not alias). */

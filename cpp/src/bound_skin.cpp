@@ -1,12 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "skinkit/bound_skin.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include <glm/matrix.hpp>
 
 #include "skinkit/error.hpp"
+#include "skinkit/parallel.hpp"
 #include "skinkit/skeleton.hpp"
 
 namespace skinkit {
@@ -19,10 +21,12 @@ void require_finite(const float* data, size_t count, const char* name) {
                             " is not finite");
 }
 
-Affine3f to_affine3f(const glm::dmat4& m) {
-  Affine3f a;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) a.m[4 * r + c] = static_cast<float>(m[c][r]);
+ColumnAffine to_affine(const glm::dmat4& m) {
+  ColumnAffine a;
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 3; ++r) a.c[4 * c + r] = static_cast<float>(m[c][r]);
+    a.c[4 * c + 3] = 0.0f;
+  }
   return a;
 }
 
@@ -37,6 +41,35 @@ bool is_finite(const DualQuatf& q) {
   for (int e = 0; e < 4; ++e)
     if (!std::isfinite(q.real[e]) || !std::isfinite(q.dual[e])) return false;
   return true;
+}
+
+// pre is a rotation plus translation and post undoes it: then every bone's
+// transform can be conjugated into object space (exactly, for dual
+// quaternions: q -> q_post q q_pre keeps dot products and norms).
+bool is_rigid_pair(const glm::dmat4& pre, const glm::dmat4& post) {
+  const glm::dmat3 a(pre);
+  const glm::dmat3 ata = glm::transpose(a) * a;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (std::abs(ata[i][j] - (i == j ? 1.0 : 0.0)) > 1e-6) return false;
+  if (glm::determinant(a) <= 0.0) return false;
+  const glm::dmat4 id = post * pre;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      if (std::abs(id[i][j] - (i == j ? 1.0 : 0.0)) > 1e-6) return false;
+  return true;
+}
+
+Kernel choose_kernel(Method method, bool scaled, bool pivot) {
+  switch (method) {
+    case Method::kLBS: return Kernel::kLBS;
+    case Method::kDQS:
+      return !scaled ? Kernel::kDQSRigid : pivot ? Kernel::kDQSPivot : Kernel::kDQSScaled;
+    case Method::kBlend:
+      return !scaled ? Kernel::kBlendRigid : pivot ? Kernel::kBlendPivot : Kernel::kBlendScaled;
+    case Method::kCOR: return scaled ? Kernel::kCORScaled : Kernel::kCORRigid;
+  }
+  return Kernel::kLBS;
 }
 
 }  // namespace
@@ -62,20 +95,46 @@ BoundSkin::BoundSkin(const BindDesc& desc) {
     require_finite(desc.rest_normals, n3, "rest_normals");
     rest_normals_.assign(desc.rest_normals, desc.rest_normals + n3);
   }
+  bind_.resize(num_bones_);
   inverse_bind_.resize(num_bones_);
   for (int32_t i = 0; i < num_bones_; ++i) {
     const glm::dmat4 m = load_row_major(desc.bind_matrices + 16 * static_cast<size_t>(i));
     if (!is_invertible(m))
       throw InvalidArgument("bind_matrices[" + std::to_string(i) +
                             "] is singular or not finite (zero-length or zero-scale bone?)");
+    bind_[i] = m;
     inverse_bind_[i] = glm::inverse(m);
   }
   influences_ = pack_influences(desc.influences, num_bones_, desc.max_influences,
-                                /*rest_slot=*/num_bones_);
+                                /*rest_slot=*/num_bones_, desc.smooth_pruning);
   lbs_palette_.resize(num_bones_ + 1);
-  dqs_palette_.resize(num_bones_ + 1);
-  lbs_palette_[num_bones_] = to_affine3f(glm::dmat4(1.0));
-  dqs_palette_[num_bones_] = DualQuatf{{1, 0, 0, 0}, {0, 0, 0, 0}};
+  dq_palette_.resize(num_bones_ + 1);
+  scale_palette_.resize(num_bones_ + 1);
+  cor_palette_.resize(num_bones_ + 1);
+}
+
+void BoundSkin::set_blend_factors(const float* factors) {
+  if (!factors) {
+    blend_factors_.clear();
+    return;
+  }
+  std::vector<float> f(factors, factors + num_vertices_);
+  for (int32_t v = 0; v < num_vertices_; ++v) {
+    if (!std::isfinite(f[v]))
+      throw InvalidArgument("blend_factors: vertex " + std::to_string(v) + " is not finite");
+    f[v] = std::min(1.0f, std::max(0.0f, f[v]));
+  }
+  blend_factors_.swap(f);
+}
+
+void BoundSkin::set_centers(const float* centers) {
+  if (!centers) {
+    centers_.clear();
+    return;
+  }
+  const size_t n3 = 3 * static_cast<size_t>(num_vertices_);
+  require_finite(centers, n3, "centers");
+  centers_.assign(centers, centers + n3);
 }
 
 void BoundSkin::deform(const DeformDesc& desc) {
@@ -87,46 +146,92 @@ void BoundSkin::deform(const DeformDesc& desc) {
     throw InvalidArgument("out_positions: null pointer");
   if (desc.out_normals && rest_normals_.empty())
     throw InvalidArgument("out_normals: the skin was bound without rest normals");
-  if (desc.method != Method::kLBS && desc.method != Method::kDQS)
-    throw InvalidArgument("method: unknown skinning method " +
-                          std::to_string(static_cast<int32_t>(desc.method)));
+  if (desc.out_tangents && !desc.rest_tangents)
+    throw InvalidArgument("out_tangents: needs rest_tangents");
+  const int32_t m = static_cast<int32_t>(desc.method);
+  if (m < 0 || m >= kNumMethods)
+    throw InvalidArgument("method: unknown skinning method " + std::to_string(m));
+  if (desc.dqs_scale != DqsScale::kTwoPhase && desc.dqs_scale != DqsScale::kPivot)
+    throw InvalidArgument("dqs_scale: unknown mode " +
+                          std::to_string(static_cast<int32_t>(desc.dqs_scale)));
+  if (desc.method == Method::kBlend && blend_factors_.empty() && num_vertices_ > 0)
+    throw InvalidArgument("method BLEND needs per-vertex blend factors (set_blend_factors)");
+  if (desc.method == Method::kCOR && centers_.empty() && num_vertices_ > 0)
+    throw InvalidArgument("method COR needs centers of rotation (compute or set them first)");
+  Isa isa = best_isa();
+  if (desc.isa >= 0) {
+    if (desc.isa > static_cast<int32_t>(Isa::kAvx512) || !isa_supported(static_cast<Isa>(desc.isa)))
+      throw InvalidArgument("isa: instruction set " + std::to_string(desc.isa) +
+                            " is not supported by this CPU");
+    isa = static_cast<Isa>(desc.isa);
+  }
 
   const glm::dmat4 pre = load_space(desc.object_to_skeleton, "object_to_skeleton");
   const glm::dmat4 post = load_space(desc.skeleton_to_object, "skeleton_to_object");
+  const bool fold = is_rigid_pair(pre, post);
+  const bool needs_dq = desc.method != Method::kLBS;
+  bool any_scale = false;
   for (int32_t i = 0; i < num_bones_; ++i) {
     const glm::dmat4 pose = load_row_major(desc.pose_matrices + 16 * static_cast<size_t>(i));
     if (!is_finite(pose))
       throw InvalidArgument("pose_matrices[" + std::to_string(i) + "] is not finite");
     const glm::dmat4 skin = pose * inverse_bind_[i];
-    if (desc.method == Method::kLBS) {
-      lbs_palette_[i] = to_affine3f(post * skin * pre);
+    lbs_palette_[i] = to_affine(post * skin * pre);
+    if (!needs_dq) continue;
+    const RigidScale split = split_rigid_scale(bind_[i], pose);
+    any_scale = any_scale || split.scaled;
+    if (fold) {
+      dq_palette_[i] = dual_quaternion_from_rigid(post * split.rigid * pre);
+      scale_palette_[i] = to_affine(post * split.scale * pre);
     } else {
-      dqs_palette_[i] = dual_quaternion_from_rigid(skin);
-      if (!is_finite(dqs_palette_[i]))
-        throw InvalidArgument("pose_matrices[" + std::to_string(i) +
-                              "] has no rotation (zero scale?)");
+      dq_palette_[i] = dual_quaternion_from_rigid(split.rigid);
+      scale_palette_[i] = to_affine(split.scale * pre);
+      cor_palette_[i] = to_affine(skin * pre);
     }
+    if (!is_finite(dq_palette_[i]))
+      throw InvalidArgument("pose_matrices[" + std::to_string(i) +
+                            "] has no rotation (zero scale?)");
   }
+  // The identity slot, for vertices without usable weights.
+  const int32_t id = num_bones_;
+  lbs_palette_[id] = to_affine(glm::dmat4(1.0));
+  dq_palette_[id] = DualQuatf{{1, 0, 0, 0}, {0, 0, 0, 0}};
+  scale_palette_[id] = to_affine(fold ? glm::dmat4(1.0) : pre);
+  cor_palette_[id] = scale_palette_[id];
+  const bool scaled = any_scale || !fold;
+  last_scaled_ = any_scale;
 
   SkinningJob job;
-  job.num_vertices = num_vertices_;
+  job.kernel = choose_kernel(desc.method, scaled, desc.dqs_scale == DqsScale::kPivot);
   job.influences_per_vertex = influences_.per_vertex;
   job.rest_positions = desc.rest_positions ? desc.rest_positions : rest_positions_.data();
   job.rest_normals = rest_normals_.empty() ? nullptr : rest_normals_.data();
+  job.rest_tangents = desc.rest_tangents;
   job.bones = influences_.bones.data();
   job.weights = influences_.weights.data();
+  job.blend_factors = blend_factors_.empty() ? nullptr : blend_factors_.data();
+  job.centers = centers_.empty() ? nullptr : centers_.data();
+  job.lbs_palette = lbs_palette_.data();
+  job.dq_palette = dq_palette_.data();
+  job.scale_palette = scale_palette_.data();
+  job.cor_palette = cor_palette_.data();
+  if (!fold) {
+    job.pre = to_affine(pre);
+    job.post = to_affine(post);
+  }
   job.output_offsets = desc.output_offsets;
   job.out_positions = desc.out_positions;
   job.out_normals = desc.out_normals;
-  if (desc.method == Method::kLBS) {
-    job.lbs_palette = lbs_palette_.data();
-    run_lbs(job);
-  } else {
-    job.dqs_palette = dqs_palette_.data();
-    job.pre = to_affine3f(pre);
-    job.post = to_affine3f(post);
-    run_dqs(job);
-  }
+  job.out_tangents = desc.out_tangents;
+
+  struct Task {
+    const SkinningJob* job;
+    Isa isa;
+  } task{&job, isa};
+  // Chunks of at least 16k vertices: below that a thread costs more than it saves.
+  parallel_for(num_vertices_, 16384, desc.threads, [&task](int64_t begin, int64_t end) {
+    run_skinning(*task.job, begin, end, task.isa);
+  });
 }
 
 }  // namespace skinkit

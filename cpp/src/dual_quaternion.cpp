@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "skinkit/dual_quaternion.hpp"
 
+#include <cmath>
+
 #include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 #include <glm/gtc/quaternion.hpp>
 
 namespace skinkit {
@@ -28,6 +31,48 @@ DualQuatf dual_quaternion_from_rigid(const glm::dmat4& m) {
   out.dual[1] = static_cast<float>(d.x);
   out.dual[2] = static_cast<float>(d.y);
   out.dual[3] = static_cast<float>(d.z);
+  return out;
+}
+
+namespace {
+
+bool is_orthonormal(const glm::dmat3& m, double eps) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const double d = glm::dot(m[i], m[j]) - (i == j ? 1.0 : 0.0);
+      if (std::abs(d) > eps) return false;
+    }
+  return true;
+}
+
+}  // namespace
+
+RigidScale split_rigid_scale(const glm::dmat4& rest, const glm::dmat4& pose) {
+  const glm::dmat4 inv_rest = glm::inverse(rest);
+  const glm::dmat4 b = pose * inv_rest;
+  const glm::dvec3 size(glm::length(glm::dvec3(pose[0])), glm::length(glm::dvec3(pose[1])),
+                        glm::length(glm::dvec3(pose[2])));
+  const glm::dvec3 dscale = size - glm::dvec3(1.0);
+  RigidScale out;
+  const glm::dmat3 b3(b);
+  if (is_orthonormal(b3, 1e-5) && glm::determinant(b3) >= 0.0 &&
+      glm::dot(dscale, dscale) <= 1e-8) {
+    out.rigid = b;
+    out.scale = glm::dmat4(1.0);
+    return out;
+  }
+  // Blender's orthogonalize_m4(m, 1): keep Y, Z = normalize(X x Y), X = Y x Z.
+  const glm::dvec3 y = glm::normalize(glm::dvec3(pose[1]));
+  const glm::dvec3 z = glm::normalize(glm::cross(glm::dvec3(pose[0]), y));
+  const glm::dvec3 x = glm::cross(y, z);
+  glm::dmat4 frame(1.0);
+  frame[0] = glm::dvec4(x, 0.0);
+  frame[1] = glm::dvec4(y, 0.0);
+  frame[2] = glm::dvec4(z, 0.0);
+  frame[3] = pose[3];
+  out.rigid = frame * inv_rest;
+  out.scale = rest * (glm::inverse(frame) * pose) * inv_rest;
+  out.scaled = true;
   return out;
 }
 

@@ -18,7 +18,8 @@ std::string at(int32_t vertex, int32_t entry) {
 }  // namespace
 
 PackedInfluences pack_influences(const SparseInfluences& in, int32_t num_bones,
-                                 int32_t max_influences, int32_t rest_slot) {
+                                 int32_t max_influences, int32_t rest_slot,
+                                 bool smooth_pruning) {
   const int32_t nv = in.num_vertices;
   if (nv < 0) throw InvalidArgument("num_vertices must be >= 0");
   if (nv > 0 && (!in.offsets || !in.bones || !in.weights))
@@ -93,12 +94,25 @@ PackedInfluences pack_influences(const SparseInfluences& in, int32_t num_bones,
     }
     const int32_t kept = std::min<int32_t>(k, static_cast<int32_t>(scratch.size()));
     if (static_cast<int32_t>(scratch.size()) > k) ++out.pruned_vertices;
-    double kept_total = 0.0;
-    for (int32_t j = 0; j < kept; ++j) kept_total += scratch[j].first;
+    // Continuous pruning: subtract the largest dropped weight from the kept
+    // ones, so a weight reaches zero exactly where its bone leaves the top K
+    // and the surface does not crease there. (If that leaves nothing, the
+    // kept weights are used as they are.)
+    const double floor = smooth_pruning && static_cast<int32_t>(scratch.size()) > k
+                             ? static_cast<double>(scratch[k].first) / total
+                             : 0.0;
+    double kept_total = 0.0, reduced_total = 0.0;
+    for (int32_t j = 0; j < kept; ++j) {
+      kept_total += scratch[j].first;
+      reduced_total += std::max(0.0, scratch[j].first / total - floor);
+    }
+    const bool reduce = floor > 0.0 && reduced_total > 1e-12;
     for (int32_t j = 0; j < k; ++j) {
       if (j < kept) {
         bones[j] = scratch[j].second;
-        weights[j] = static_cast<float>(scratch[j].first / kept_total);
+        weights[j] = reduce ? static_cast<float>(std::max(0.0, scratch[j].first / total - floor) /
+                                                 reduced_total)
+                            : static_cast<float>(scratch[j].first / kept_total);
       } else {
         bones[j] = scratch[0].second;
         weights[j] = 0.0f;

@@ -21,7 +21,7 @@ struct Fixture {
   int32_t create(const int32_t* bones = nullptr) {
     return skinkit_skin_create(tube.num_vertices, tube.positions.data(), tube.normals.data(), 2,
                                bind.data(), tube.offsets.data(), bones ? bones : tube.bones.data(),
-                               tube.weights.data(), 0, &skin);
+                               tube.weights.data(), 0, 0, &skin);
   }
   ~Fixture() { skinkit_skin_destroy(skin); }
 };
@@ -45,7 +45,7 @@ TEST(CApi, CreateInfoDeformAndSuccessClearsTheError) {
   std::vector<float> out(3 * nv), normals(3 * nv);
   for (int32_t method : {SKINKIT_METHOD_LBS, SKINKIT_METHOD_DQS}) {
     ASSERT_EQ(skinkit_skin_deform(f.skin, method, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(),
-                                  normals.data()),
+                                  normals.data(), nullptr, nullptr),
               SKINKIT_OK);
     for (size_t i = 0; i < out.size(); ++i) EXPECT_NEAR(out[i], f.tube.positions[i], 1e-6f);
   }
@@ -68,34 +68,34 @@ TEST(CApi, DeformErrorPaths) {
   std::vector<float> out(3 * f.tube.num_vertices);
   // Wrong bone count.
   EXPECT_EQ(skinkit_skin_deform(f.skin, SKINKIT_METHOD_LBS, 1, f.bind.data(), nullptr, nullptr,
-                                nullptr, 0, out.data(), nullptr),
+                                nullptr, 0, out.data(), nullptr, nullptr, nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(std::string(skinkit_last_error()).find("pose_matrices"), std::string::npos);
   // Unknown method and flags.
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 42, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 42, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr, nullptr, nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 8u, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 8u, out.data(), nullptr, nullptr, nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   // NaN pose, singular object space, missing output.
   std::vector<double> nan_pose = f.bind;
   nan_pose[5] = std::nan("");
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, nan_pose.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, nan_pose.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr, nullptr, nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   const double zero[16] = {0};
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 1, 2, f.bind.data(), zero, nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 1, 2, f.bind.data(), zero, nullptr, nullptr, 0, out.data(), nullptr, nullptr, nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, nullptr, nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, nullptr, nullptr, nullptr, nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(skinkit_skin_deform(nullptr, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(nullptr, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr, nullptr, nullptr),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   // A failed call leaves the handle usable.
-  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr),
+  EXPECT_EQ(skinkit_skin_deform(f.skin, 0, 2, f.bind.data(), nullptr, nullptr, nullptr, 0, out.data(), nullptr, nullptr, nullptr),
             SKINKIT_OK);
 }
 
 TEST(CApi, NullAndSingularBindInputs) {
   skinkit_skin* skin = nullptr;
-  EXPECT_EQ(skinkit_skin_create(3, nullptr, nullptr, 0, nullptr, nullptr, nullptr, nullptr, 0, &skin),
+  EXPECT_EQ(skinkit_skin_create(3, nullptr, nullptr, 0, nullptr, nullptr, nullptr, nullptr, 0, 0, &skin),
             SKINKIT_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(skin, nullptr);
   Fixture f;
@@ -109,9 +109,9 @@ TEST(CApi, EmptyMeshBindsAndDeforms) {
   skinkit_skin* skin = nullptr;
   const int32_t offsets[1] = {0};
   const double bind[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  ASSERT_EQ(skinkit_skin_create(0, nullptr, nullptr, 1, bind, offsets, nullptr, nullptr, 0, &skin),
+  ASSERT_EQ(skinkit_skin_create(0, nullptr, nullptr, 1, bind, offsets, nullptr, nullptr, 0, 0, &skin),
             SKINKIT_OK);
-  EXPECT_EQ(skinkit_skin_deform(skin, 1, 1, bind, nullptr, nullptr, nullptr, 0, nullptr, nullptr), SKINKIT_OK);
+  EXPECT_EQ(skinkit_skin_deform(skin, 1, 1, bind, nullptr, nullptr, nullptr, 0, nullptr, nullptr, nullptr, nullptr), SKINKIT_OK);
   skinkit_skin_destroy(skin);
 }
 

@@ -14,39 +14,116 @@ import numpy as np
 
 from .. import native
 from .arrays import as_int32, as_matrices
-from .skin import METHODS, Skin
+from .skin import DQS_SCALE_MODES, METHODS, Skin
 
-__all__ = ["Skin", "METHODS", "deform", "lbs", "dqs", "local_to_model", "skinning_matrices"]
+__all__ = ["Skin", "METHODS", "DQS_SCALE_MODES", "deform", "lbs", "dqs", "blend", "cor",
+           "cor_centers", "local_to_model", "skinning_matrices", "configure", "runtime_info"]
 
 
 def deform(method, rest_positions, skinning_matrices, bone_indices, bone_weights,
-           rest_normals=None):
-    """Skins (V,3) rest_positions, and (V,3) rest_normals if given, with
-    method 'LBS' or 'DQS'.
+           rest_normals=None, rest_tangents=None, blend_factors=None, triangles=None,
+           centers=None, bind_matrices=None, dqs_scale="two_phase", max_influences=0,
+           smooth_pruning=False):
+    """Skins (V,3) rest_positions with method 'LBS', 'DQS', 'BLEND' or 'COR',
+    and (V,3) rest_normals / rest_tangents if given.
 
     skinning_matrices: (B,4,4), taking rest to deformed in the positions' own
     space; bone_indices (V,K) in [0, B); bone_weights (V,K) >= 0, normalized
     per vertex (a vertex whose weights sum to <= 1e-4 stays at rest).
-    Returns (V,3) float32 positions, or (positions, normals) with rest_normals.
+    BLEND needs blend_factors (V,) in [0, 1] (0 = LBS, 1 = DQS). COR needs
+    triangles (T,3) to compute the centers of rotation, or the centers (V,3).
+    bind_matrices: (B,4,4) rest bone frames, only for how DQS splits a scaled
+    bone (its scale is taken along the bone's Y axis, about its rest head);
+    None means identity frames. dqs_scale: 'two_phase' or 'pivot'.
+    max_influences / smooth_pruning: see Skin.
+    Returns (V,3) float32 positions, or a tuple with normals and/or tangents.
     """
     matrices = as_matrices(skinning_matrices, "skinning_matrices")
-    identity = np.broadcast_to(np.eye(4), matrices.shape)
-    with Skin.from_dense(rest_positions, identity, bone_indices, bone_weights,
-                         rest_normals=rest_normals) as skin:
-        return skin.deform(method, matrices, normals=rest_normals is not None)
+    if bind_matrices is None:
+        bind = np.broadcast_to(np.eye(4), matrices.shape)
+        pose = matrices
+    else:
+        bind = as_matrices(bind_matrices, "bind_matrices", matrices.shape[0])
+        pose = matrices @ bind
+    with Skin.from_dense(rest_positions, bind, bone_indices, bone_weights,
+                         rest_normals=rest_normals, max_influences=max_influences,
+                         smooth_pruning=smooth_pruning) as skin:
+        if method == "BLEND":
+            if blend_factors is None:
+                raise ValueError("blend_factors: method BLEND needs per-vertex factors")
+            skin.set_blend_factors(blend_factors)
+        if method == "COR":
+            if centers is not None:
+                skin.set_centers(centers)
+            elif triangles is not None:
+                skin.compute_centers(triangles)
+            else:
+                raise ValueError("triangles: method COR needs triangles (or centers)")
+        return skin.deform(method, pose, normals=rest_normals is not None,
+                           rest_tangents=rest_tangents, dqs_scale=dqs_scale)
 
 
-def lbs(rest_positions, skinning_matrices, bone_indices, bone_weights, rest_normals=None):
+def lbs(rest_positions, skinning_matrices, bone_indices, bone_weights, rest_normals=None,
+        **options):
     """Linear blend skinning; see deform()."""
     return deform("LBS", rest_positions, skinning_matrices, bone_indices, bone_weights,
-                  rest_normals)
+                  rest_normals, **options)
 
 
-def dqs(rest_positions, skinning_matrices, bone_indices, bone_weights, rest_normals=None):
+def dqs(rest_positions, skinning_matrices, bone_indices, bone_weights, rest_normals=None,
+        **options):
     """Dual quaternion skinning; the sign of each bone's quaternion is chosen
-    against the vertex's heaviest bone. See deform()."""
+    against the vertex's heaviest bone; bone scale goes through a separate
+    linear phase. See deform()."""
     return deform("DQS", rest_positions, skinning_matrices, bone_indices, bone_weights,
-                  rest_normals)
+                  rest_normals, **options)
+
+
+def blend(rest_positions, skinning_matrices, bone_indices, bone_weights, blend_factors,
+          rest_normals=None, **options):
+    """Per-vertex blend of LBS and DQS: each vertex's map is
+    (1 - f) * LBS + f * DQS, with f = blend_factors (V,) in [0, 1]."""
+    return deform("BLEND", rest_positions, skinning_matrices, bone_indices, bone_weights,
+                  rest_normals, blend_factors=blend_factors, **options)
+
+
+def cor(rest_positions, skinning_matrices, bone_indices, bone_weights, triangles=None,
+        rest_normals=None, centers=None, **options):
+    """Skinning with optimized centers of rotation (Le & Hodgins 2016): the
+    rotation of the blended quaternion about each vertex's center, which
+    moves as LBS moves it. Give triangles (T,3) or precomputed centers."""
+    return deform("COR", rest_positions, skinning_matrices, bone_indices, bone_weights,
+                  rest_normals, triangles=triangles, centers=centers, **options)
+
+
+def cor_centers(rest_positions, triangles, bone_indices, bone_weights, sigma=0.1,
+                max_influences=0, smooth_pruning=False):
+    """The (V,3) optimized centers of rotation of a mesh, and the number of
+    vertices that use their own position (they share no two bones with any
+    triangle: COR equals LBS there)."""
+    indices = as_int32(bone_indices, "bone_indices", (None, None))
+    bind = np.broadcast_to(np.eye(4), (int(indices.max()) + 1 if indices.size else 0, 4, 4))
+    with Skin.from_dense(rest_positions, bind, indices, bone_weights,
+                         max_influences=max_influences, smooth_pruning=smooth_pruning) as skin:
+        return skin.compute_centers(triangles, sigma)
+
+
+def configure(threads=0, isa=None):
+    """Process-wide settings of the native deformer: threads (0: all cores
+    or $SKINKIT_THREADS) and instruction set ('scalar', 'avx2', 'avx512' or
+    None for the best this CPU has)."""
+    codes = {v: k for k, v in native.ISA_NAMES.items()}
+    if isa is not None and isa not in codes:
+        raise ValueError("isa: expected one of %s or None, got %r" % (sorted(codes), isa))
+    native.check(native.lib().skinkit_configure(int(threads), -1 if isa is None else codes[isa]))
+
+
+def runtime_info():
+    """{'isa': name, 'threads': count} the native deformer uses now."""
+    import ctypes
+    isa, threads = ctypes.c_int32(), ctypes.c_int32()
+    native.check(native.lib().skinkit_runtime_info(ctypes.byref(isa), ctypes.byref(threads)))
+    return {"isa": native.ISA_NAMES.get(isa.value, "?"), "threads": threads.value}
 
 
 def local_to_model(parents, local_matrices):

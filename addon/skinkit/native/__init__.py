@@ -10,7 +10,7 @@ import ctypes
 import os
 import sys
 
-ABI_VERSION = 1
+ABI_VERSION = 2
 
 OK = 0
 ERROR_INVALID_ARGUMENT = 1
@@ -19,8 +19,15 @@ ERROR_INTERNAL = 3
 
 METHOD_LBS = 0
 METHOD_DQS = 1
+METHOD_BLEND = 2
+METHOD_COR = 3
+
+BIND_SMOOTH_PRUNING = 1
 
 OUTPUT_OFFSETS = 1
+DQS_SCALE_PIVOT = 2
+
+ISA_NAMES = {0: "scalar", 1: "avx2", 2: "avx512"}
 
 
 class SkinKitError(RuntimeError):
@@ -38,13 +45,19 @@ _SIGNATURES = {
     "skinkit_last_error": (ctypes.c_char_p, []),
     "skinkit_skin_create": (_c_int32, [
         _c_int32, _p_float, _p_float, _c_int32, _p_double,
-        _p_int32, _p_int32, _p_float, _c_int32, ctypes.POINTER(_p_skin)]),
+        _p_int32, _p_int32, _p_float, _c_int32, ctypes.c_uint32, ctypes.POINTER(_p_skin)]),
+    "skinkit_skin_set_blend_factors": (_c_int32, [_p_skin, _c_int32, _p_float]),
+    "skinkit_skin_set_centers": (_c_int32, [_p_skin, _c_int32, _p_float]),
+    "skinkit_skin_compute_centers": (_c_int32, [
+        _p_skin, _c_int32, _p_int32, ctypes.c_float, _p_float, _p_int32]),
     "skinkit_skin_destroy": (None, [_p_skin]),
     "skinkit_skin_info": (_c_int32, [
         _p_skin, _p_int32, _p_int32, _p_int32, _p_int32, _p_int32]),
     "skinkit_skin_deform": (_c_int32, [
         _p_skin, _c_int32, _c_int32, _p_double, _p_double, _p_double, _p_float,
-        ctypes.c_uint32, _p_float, _p_float]),
+        ctypes.c_uint32, _p_float, _p_float, _p_float, _p_float]),
+    "skinkit_configure": (_c_int32, [_c_int32, _c_int32]),
+    "skinkit_runtime_info": (_c_int32, [_p_int32, _p_int32]),
     "skinkit_local_to_model": (_c_int32, [_c_int32, _p_int32, _p_double, _p_double]),
     "skinkit_skinning_matrices": (_c_int32, [_c_int32, _p_double, _p_double, _p_double]),
 }

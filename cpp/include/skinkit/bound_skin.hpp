@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // BoundSkin: everything computed once at bind time (packed influences, rest
-// positions and normals, inverse bind matrices) plus the per-frame scratch
-// palettes, so deform() neither allocates nor validates per vertex.
+// positions and normals, inverse bind matrices, per-vertex blend factors and
+// centers of rotation) plus the per-frame scratch palettes, so deform()
+// neither allocates nor validates per vertex.
 // The OpenSubdiv split: build once per topology, apply every frame.
 #pragma once
 
@@ -23,10 +24,17 @@ struct BindDesc {
   const double* bind_matrices = nullptr;  // #B row-major 4x4, rest, skeleton (armature) space
   SparseInfluences influences;            // bone indices in [0, #B)
   int32_t max_influences = 0;             // <= 0: keep all
+  bool smooth_pruning = false;            // see pack_influences
 };
+
+// How DQS treats bone scale (see skinning.hpp): kTwoPhase is Kavan's linear
+// phase before the rigid blend and Blender 3.x's Preserve Volume; kPivot is
+// Blender 4.0+'s, which takes each bone's scale about the vertex.
+enum class DqsScale : int32_t { kTwoPhase = 0, kPivot = 1 };
 
 struct DeformDesc {
   Method method = Method::kLBS;
+  DqsScale dqs_scale = DqsScale::kTwoPhase;  // DQS and BLEND
   int32_t num_bones = 0;                  // must equal the bound #B
   const double* pose_matrices = nullptr;  // #B row-major 4x4, posed, skeleton space
   // Row-major 4x4 maps between the mesh's object space and skeleton space;
@@ -39,8 +47,12 @@ struct DeformDesc {
   // then relative to it. Non-finite values propagate to the output.
   const float* rest_positions = nullptr;
   bool output_offsets = false;
-  float* out_positions = nullptr;  // #V by 3
-  float* out_normals = nullptr;    // #V by 3 or null; needs rest normals
+  float* out_positions = nullptr;        // #V by 3
+  float* out_normals = nullptr;          // #V by 3 or null; needs rest normals
+  const float* rest_tangents = nullptr;  // #V by 3 or null, rest object space
+  float* out_tangents = nullptr;         // #V by 3 or null; needs rest_tangents
+  int32_t threads = 0;                   // <= 0: default_thread_count()
+  int32_t isa = -1;                      // an Isa, or -1 for best_isa()
 };
 
 class BoundSkin {
@@ -48,8 +60,16 @@ class BoundSkin {
   // Throws InvalidArgument on any invalid input.
   explicit BoundSkin(const BindDesc& desc);
 
+  // Per-vertex LBS -> DQS factors for Method::kBlend (#V, clamped to [0, 1];
+  // non-finite values are refused); null clears them.
+  void set_blend_factors(const float* factors);
+  // Centers of rotation for Method::kCOR (#V by 3, rest object space), e.g.
+  // from compute_cor_centers; null clears them.
+  void set_centers(const float* centers);
+
   // Throws InvalidArgument on wrong bone count, non-finite or singular pose
-  // or space matrices, or missing buffers. Not safe to call concurrently on
+  // or space matrices, missing buffers, or a method whose per-vertex data
+  // (blend factors, centers) was not set. Not safe to call concurrently on
   // one BoundSkin (it reuses its palettes); distinct skins are independent.
   void deform(const DeformDesc& desc);
 
@@ -59,16 +79,29 @@ class BoundSkin {
   int32_t pruned_vertices() const { return influences_.pruned_vertices; }
   int32_t rest_vertices() const { return influences_.rest_vertices; }
   bool has_normals() const { return !rest_normals_.empty(); }
+  bool has_blend_factors() const { return !blend_factors_.empty(); }
+  bool has_centers() const { return !centers_.empty(); }
+  const PackedInfluences& influences() const { return influences_; }
+  const float* rest_positions() const { return rest_positions_.data(); }
+  // Whether the last deform() took bone scale into account (some bone had it).
+  bool last_frame_scaled() const { return last_scaled_; }
 
  private:
   int32_t num_vertices_ = 0;
   int32_t num_bones_ = 0;
   std::vector<float> rest_positions_;  // #V by 3
   std::vector<float> rest_normals_;    // #V by 3 or empty
+  std::vector<float> blend_factors_;   // #V or empty
+  std::vector<float> centers_;         // #V by 3 or empty
+  std::vector<glm::dmat4> bind_;          // #B
   std::vector<glm::dmat4> inverse_bind_;  // #B
   PackedInfluences influences_;        // palette slot #B is the identity
-  std::vector<Affine3f> lbs_palette_;   // #B+1, scratch
-  std::vector<DualQuatf> dqs_palette_;  // #B+1, scratch
+  // Per-frame scratch, #B+1 each (see SkinningJob for their spaces).
+  std::vector<ColumnAffine> lbs_palette_;
+  std::vector<DualQuatf> dq_palette_;
+  std::vector<ColumnAffine> scale_palette_;
+  std::vector<ColumnAffine> cor_palette_;
+  bool last_scaled_ = false;
 };
 
 }  // namespace skinkit

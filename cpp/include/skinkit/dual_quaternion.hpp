@@ -10,7 +10,7 @@ namespace skinkit {
 
 // real = rotation quaternion (w, x, y, z); dual = 0.5 * (0, t) * real.
 // Stored as 8 floats so that the per-vertex blend is a flat weighted sum.
-struct DualQuatf {
+struct alignas(32) DualQuatf {
   float real[4];  // w, x, y, z
   float dual[4];  // w, x, y, z
 };
@@ -21,5 +21,19 @@ struct DualQuatf {
 // last column; canonical real.w >= 0. Scale and shear are dropped (see README).
 // A zero first or second column gives NaN, which BoundSkin reports.
 DualQuatf dual_quaternion_from_rigid(const glm::dmat4& m);
+
+// A bone's skinning transform B = pose * rest^-1 split as B = rigid * scale,
+// Blender's way (mat4_to_dquat): when B carries scale or shear (the posed
+// bone's axes are not unit within 1e-4, B's 3x3 is not orthonormal within
+// 1e-5, or det(B) < 0), the posed bone frame is made orthonormal around its
+// Y axis (its length axis): rigid = that frame * rest^-1, and scale =
+// rest * (frame^-1 * pose) * rest^-1, a scale/shear about the bone's rest
+// head in skeleton space. Otherwise rigid = B and scale = identity.
+struct RigidScale {
+  glm::dmat4 rigid;
+  glm::dmat4 scale;
+  bool scaled = false;
+};
+RigidScale split_rigid_scale(const glm::dmat4& rest, const glm::dmat4& pose);
 
 }  // namespace skinkit

@@ -1,18 +1,34 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Per-frame skinning kernels: linear blend skinning and dual quaternion
-// skinning of positions and, optionally, normals.
+// Per-frame skinning kernels. Every method computes, per vertex, one affine
+// map M_v (rest object space -> deformed object space) from the vertex's
+// influences, then p' = M_v p, n' ~ cof(M_v) n (the inverse transpose up to a
+// positive factor: the map that face normals follow), t' ~ A_v t (tangents
+// follow the linear part A_v). Normals and tangents are renormalized.
 //
-// LBS: p' = sum_k w_k S_k p (Magnenat-Thalmann et al. 1988).
-// DQS: p' = DLB(sum_k s_k w_k q_k)(p), Kavan et al. 2008, with the sign s_k
-// chosen against the vertex's heaviest influence (the pivot): s_k = +1 if
-// dot(real(q_k), real(q_pivot)) >= 0, else -1. Blender instead compares with
-// the running sum in vertex-group order; both agree for up to two influences
-// and whenever the bone rotations of one vertex lie within 180 degrees of
-// each other, which is every practical pose.
+// LBS:   M_v = sum_k w_k M_k (Magnenat-Thalmann et al. 1988).
+// DQS:   M_v = P * DLB(sum_k s_k w_k q_k) * sum_k w_k S_k (Kavan et al. 2008,
+//        with the separate linear phase S for bone scale and shear; S_k is
+//        the identity for a bone without scale). This is Blender 3.x's
+//        Preserve Volume. Pivot mode (Blender 4.0+): each bone's scale is
+//        taken about the vertex instead, so bone k contributes the rigid map
+//        with q_k's rotation that takes the vertex to S_k's image of it (its
+//        dual part gains 1/2 q_k (0, S_k p - p)); the blended S then only
+//        shapes normals and tangents. The sign s_k is chosen
+//        against the vertex's heaviest influence (the pivot): s_k = +1 if
+//        dot(real(q_k), real(q_pivot)) >= 0, else -1. Blender instead compares
+//        with the running sum in vertex-group order; both agree for up to two
+//        influences and whenever the bone rotations of one vertex lie within
+//        180 degrees of each other.
+// COR:   Le & Hodgins 2016: rotation R of the blended quaternion (same signs as
+//        DQS), translation through the vertex's center of rotation c_v:
+//        M_v p = P (R S (p - c_v) + sum_k w_k L_k c_v), with L_k the LBS
+//        palette in the same space as the quaternions.
+// BLEND: M_v = (1 - f_v) M_v(LBS) + f_v M_v(DQS), f_v in [0, 1] per vertex.
 //
-// Normals: LBS uses the cofactor of the blended 3x3 (inverse transpose up to
-// a positive factor, and exactly the map (A e1) x (A e2) = cof(A)(e1 x e2)
-// that face normals follow); DQS rotates by the blended rotation.
+// "DQ space" is where quaternions are blended. When the mesh-to-skeleton map
+// is rigid, BoundSkin conjugates every bone's transform into object space, so
+// DQ space is object space and P is the identity; otherwise DQ space is the
+// skeleton space, S_k includes the object-to-skeleton map and P maps back.
 #pragma once
 
 #include <cstdint>
@@ -21,40 +37,70 @@
 
 namespace skinkit {
 
-enum class Method : int32_t { kLBS = 0, kDQS = 1 };
+enum class Method : int32_t { kLBS = 0, kDQS = 1, kBlend = 2, kCOR = 3 };
+constexpr int32_t kNumMethods = 4;
 
-// A row-major 3x4 affine transform: p' = A p + t, rows (a00 a01 a02 t0) ...
-struct Affine3f {
-  float m[12];
+// An affine map p' = A p + t stored by columns, each padded to four floats:
+// (A e0, 0), (A e1, 0), (A e2, 0), (t, 0). 64 bytes, one cache line, one
+// AVX-512 register: the per-vertex blend is a weighted sum of these.
+struct alignas(64) ColumnAffine {
+  float c[16];
+};
+constexpr ColumnAffine kIdentityAffine{{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0}};
+
+// The loop a job runs, chosen once per frame. "Rigid" variants skip the
+// linear scale phase (no bone has scale and DQ space is object space).
+enum class Kernel : int32_t {
+  kLBS,
+  kDQSRigid,
+  kDQSScaled,
+  kDQSPivot,
+  kCORRigid,
+  kCORScaled,
+  kBlendRigid,
+  kBlendScaled,
+  kBlendPivot,
 };
 
-// Inputs of one deformation, all caller-owned; nothing is allocated.
+// Inputs of one deformation, all caller-owned; nothing is allocated. The
+// palettes and the dual quaternions must be aligned to their types.
 struct SkinningJob {
-  int32_t num_vertices = 0;
+  Kernel kernel = Kernel::kLBS;
   int32_t influences_per_vertex = 0;      // K
   const float* rest_positions = nullptr;  // #V by 3, rest, object space
   const float* rest_normals = nullptr;    // #V by 3 or null
-  const int32_t* bones = nullptr;         // #V by K, heaviest first
+  const float* rest_tangents = nullptr;   // #V by 3 or null
+  const int32_t* bones = nullptr;         // #V by K palette slots, heaviest first
   const float* weights = nullptr;         // #V by K, sum to one
+  const float* blend_factors = nullptr;   // #V (BLEND)
+  const float* centers = nullptr;         // #V by 3, rest object space (COR)
 
-  // LBS: one matrix per palette slot, taking rest object space to deformed
-  // object space. Index rest_slot (if any) must hold the identity.
-  const Affine3f* lbs_palette = nullptr;
-  // DQS: one dual quaternion per palette slot, in the skinning space, and the
-  // affine maps object -> skinning space (pre) and skinning -> object (post).
-  // Blender skins in armature space: pre = armature^-1 * mesh world.
-  const DualQuatf* dqs_palette = nullptr;
-  Affine3f pre{{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0}};
-  Affine3f post{{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0}};
+  const ColumnAffine* lbs_palette = nullptr;    // object space -> object space (LBS, BLEND)
+  const DualQuatf* dq_palette = nullptr;    // rigid part, DQ space (DQS, COR, BLEND)
+  const ColumnAffine* scale_palette = nullptr;  // object space -> DQ space ("Scaled" kernels)
+  const ColumnAffine* cor_palette = nullptr;    // object space -> DQ space, full affine (COR)
+  ColumnAffine pre = kIdentityAffine;   // object -> DQ space ("Pivot")
+  ColumnAffine post = kIdentityAffine;  // DQ space -> object ("Scaled", "Pivot")
 
-  bool output_offsets = false;       // write deformed - rest instead of deformed
-  float* out_positions = nullptr;    // #V by 3
-  float* out_normals = nullptr;      // #V by 3 or null (needs rest_normals)
+  bool output_offsets = false;        // write deformed - rest instead of deformed
+  float* out_positions = nullptr;     // #V by 3
+  float* out_normals = nullptr;       // #V by 3 or null (needs rest_normals)
+  float* out_tangents = nullptr;      // #V by 3 or null (needs rest_tangents)
 };
 
-// Preconditions are the caller's (checked at bind time by BoundSkin); these
-// loops do not validate and do not branch per vertex on the method.
-void run_lbs(const SkinningJob& job);
-void run_dqs(const SkinningJob& job);
+// Instruction sets the kernels are compiled for; the best one the CPU has is
+// chosen at run time. kScalar is the portable x86-64 baseline (SSE2) and the
+// reference the others are tested against.
+enum class Isa : int32_t { kScalar = 0, kAvx2 = 1, kAvx512 = 2 };
+
+// The best Isa this CPU supports (SKINKIT_ISA=scalar|avx2|avx512 lowers it).
+Isa best_isa();
+bool isa_supported(Isa isa);
+const char* isa_name(Isa isa);
+
+// Runs the job's kernel over vertices [begin, end) with the given Isa (which
+// must be supported). Preconditions are the caller's (BoundSkin checks them
+// at bind time); the loop neither validates nor branches per vertex.
+void run_skinning(const SkinningJob& job, int64_t begin, int64_t end, Isa isa);
 
 }  // namespace skinkit

@@ -1,0 +1,27 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// A small persistent worker pool for data-parallel loops. parallel_for splits
+// [0, n) into contiguous chunks, one per thread, and runs fn(begin, end) on
+// each; it returns when all are done. After the pool has started, a call
+// allocates nothing, so it can sit on the per-frame path.
+//
+// Determinism: the split depends only on n and the thread count, and chunks
+// never share outputs, so results do not depend on scheduling.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+namespace skinkit {
+
+// Threads used by parallel_for: the SKINKIT_THREADS environment variable if
+// set (>= 1), else std::thread::hardware_concurrency(), at least 1.
+int32_t default_thread_count();
+
+// Runs fn(begin, end) over [0, n) in at most `threads` chunks (threads <= 0:
+// default_thread_count()), each at least `min_chunk` items (a short loop runs
+// on the calling thread alone). fn must not throw; it runs concurrently with
+// itself on disjoint ranges. Not reentrant: fn must not call parallel_for.
+void parallel_for(int64_t n, int64_t min_chunk, int32_t threads,
+                  const std::function<void(int64_t, int64_t)>& fn);
+
+}  // namespace skinkit

@@ -1,0 +1,391 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The skinning loops, compiled once per instruction set: each of
+// skinning.cpp (baseline), skinning_avx2.cpp and skinning_avx512.cpp defines
+// SKINKIT_ISA_NS and includes this file. Everything here has internal linkage
+// or lives in that namespace, and nothing calls out to inline functions of
+// other headers (only compiler builtins), so no code compiled for one
+// instruction set can be picked by the linker for another (the
+// one-definition-rule trap of per-file -m flags).
+//
+// Per vertex: build the vertex's affine map M (by columns, object space),
+// then write M p, cof(M) n and A t. The arithmetic is written with GCC/Clang
+// vector extensions: a palette entry is one 16-float vector, so the blend is
+// K fused multiply-adds of 16 lanes (one AVX-512 register, two AVX2 ones,
+// four SSE ones), and the rest works on 4-lane columns. The method's variant
+// and the optional outputs are template parameters: no per-vertex branches.
+
+#ifndef SKINKIT_ISA_NS
+#error "define SKINKIT_ISA_NS before including skinning_kernels.inl"
+#endif
+
+#include <cstddef>
+
+#include "skinkit/skinning.hpp"
+
+namespace skinkit {
+namespace SKINKIT_ISA_NS {
+namespace {
+
+typedef float v4 __attribute__((vector_size(16)));
+typedef float v8 __attribute__((vector_size(32)));
+typedef float v16 __attribute__((vector_size(64)));
+
+#define SK_INLINE inline __attribute__((always_inline))
+
+// An affine map by columns: p' = c0 x + c1 y + c2 z + c3 (lane 3 unused).
+struct Mat {
+  v4 c0, c1, c2, c3;
+};
+
+SK_INLINE v16 load16(const ColumnAffine& a) {
+  v16 r;
+  __builtin_memcpy(&r, a.c, sizeof r);
+  return r;
+}
+
+SK_INLINE Mat to_mat(v16 m) {
+  return {__builtin_shufflevector(m, m, 0, 1, 2, 3), __builtin_shufflevector(m, m, 4, 5, 6, 7),
+          __builtin_shufflevector(m, m, 8, 9, 10, 11),
+          __builtin_shufflevector(m, m, 12, 13, 14, 15)};
+}
+
+SK_INLINE Mat to_mat(const ColumnAffine& a) {
+  Mat m;
+  __builtin_memcpy(&m, a.c, sizeof m);
+  return m;
+}
+
+SK_INLINE v4 load3(const float* p) {
+  v4 r = {0, 0, 0, 0};
+  __builtin_memcpy(&r, p, 3 * sizeof(float));
+  return r;
+}
+
+SK_INLINE void store3(float* p, v4 v) { __builtin_memcpy(p, &v, 3 * sizeof(float)); }
+
+SK_INLINE v4 splat(float x) { return v4{x, x, x, x}; }
+
+SK_INLINE v4 point(const Mat& m, const float* p) {
+  return m.c0 * p[0] + m.c1 * p[1] + m.c2 * p[2] + m.c3;
+}
+
+SK_INLINE v4 point(const Mat& m, v4 p) { return m.c0 * p[0] + m.c1 * p[1] + m.c2 * p[2] + m.c3; }
+
+SK_INLINE v4 linear(const Mat& m, v4 p) { return m.c0 * p[0] + m.c1 * p[1] + m.c2 * p[2]; }
+
+// a * b (b first).
+SK_INLINE Mat compose(const Mat& a, const Mat& b) {
+  return {linear(a, b.c0), linear(a, b.c1), linear(a, b.c2), point(a, b.c3)};
+}
+
+SK_INLINE v4 cross(v4 a, v4 b) {
+  const v4 a1 = __builtin_shufflevector(a, a, 1, 2, 0, 3);
+  const v4 b1 = __builtin_shufflevector(b, b, 1, 2, 0, 3);
+  const v4 c = a * b1 - a1 * b;  // (a x b) rotated by one lane
+  return __builtin_shufflevector(c, c, 1, 2, 0, 3);
+}
+
+// cof(A) n: the columns of cof(A) are a1 x a2, a2 x a0, a0 x a1.
+SK_INLINE v4 cofactor(const Mat& m, const float* n) {
+  return cross(m.c1, m.c2) * n[0] + cross(m.c2, m.c0) * n[1] + cross(m.c0, m.c1) * n[2];
+}
+
+SK_INLINE void store_unit(float* out, v4 n) {
+  const float len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+  // A degenerate vector stays zero rather than becoming NaN.
+  const float inv = len2 > 0.0f ? 1.0f / __builtin_sqrtf(len2) : 0.0f;
+  store3(out, n * inv);
+}
+
+#if defined(__AVX512F__)
+// One 16-lane register per palette entry.
+SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+                    int32_t k) {
+  v16 acc = load16(palette[bones[0]]) * weights[0];
+  for (int32_t j = 1; j < k; ++j) acc += load16(palette[bones[j]]) * weights[j];
+  return to_mat(acc);
+}
+#elif defined(__AVX__)
+// Two 8-lane halves, one AVX2 register each (a 16-lane vector would be split
+// through memory here).
+SK_INLINE void load8x2(const ColumnAffine& a, v8& lo, v8& hi) {
+  __builtin_memcpy(&lo, a.c, sizeof lo);
+  __builtin_memcpy(&hi, a.c + 8, sizeof hi);
+}
+
+SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+                    int32_t k) {
+  v8 lo, hi;
+  load8x2(palette[bones[0]], lo, hi);
+  lo *= weights[0];
+  hi *= weights[0];
+  for (int32_t j = 1; j < k; ++j) {
+    v8 a, b;
+    load8x2(palette[bones[j]], a, b);
+    lo += a * weights[j];
+    hi += b * weights[j];
+  }
+  return {__builtin_shufflevector(lo, lo, 0, 1, 2, 3), __builtin_shufflevector(lo, lo, 4, 5, 6, 7),
+          __builtin_shufflevector(hi, hi, 0, 1, 2, 3), __builtin_shufflevector(hi, hi, 4, 5, 6, 7)};
+}
+#else
+// Baseline SSE2: four 4-lane columns.
+SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+                    int32_t k) {
+  Mat acc = to_mat(palette[bones[0]]);
+  const float w0 = weights[0];
+  acc.c0 *= w0;
+  acc.c1 *= w0;
+  acc.c2 *= w0;
+  acc.c3 *= w0;
+  for (int32_t j = 1; j < k; ++j) {
+    const Mat m = to_mat(palette[bones[j]]);
+    const float w = weights[j];
+    acc.c0 += m.c0 * w;
+    acc.c1 += m.c1 * w;
+    acc.c2 += m.c2 * w;
+    acc.c3 += m.c3 * w;
+  }
+  return acc;
+}
+#endif
+
+SK_INLINE v8 load8(const DualQuatf& q) {
+  v8 r;
+  __builtin_memcpy(&r, &q, sizeof r);
+  return r;
+}
+
+SK_INLINE v4 lo4(v8 a) { return __builtin_shufflevector(a, a, 0, 1, 2, 3); }
+SK_INLINE v4 hi4(v8 a) { return __builtin_shufflevector(a, a, 4, 5, 6, 7); }
+
+// Blended dual quaternion (real in lanes 0-3, dual in 4-7), each bone's sign
+// aligned with the vertex's heaviest influence. Not normalized.
+SK_INLINE v8 blend_dq(const DualQuatf* palette, const int32_t* bones, const float* weights,
+                      int32_t k) {
+  const v8 pivot = load8(palette[bones[0]]);
+  v8 acc = pivot * weights[0];
+  for (int32_t j = 1; j < k; ++j) {
+    const v8 q = load8(palette[bones[j]]);
+    const v4 prod = lo4(q) * lo4(pivot);
+    const float dot = (prod[0] + prod[1]) + (prod[2] + prod[3]);
+    acc += q * __builtin_copysignf(weights[j], dot);
+  }
+  return acc;
+}
+
+// Rotation columns of the non-unit quaternion (w, x, y, z), normalized.
+// Returns 1/|q|^2.
+SK_INLINE float rotation_of(v8 q, Mat& m) {
+  const float w = q[0], x = q[1], y = q[2], z = q[3];
+  const float len2 = w * w + x * x + y * y + z * z;
+  const float inv = 1.0f / len2;  // len2 >= (heaviest weight)^2 > 0
+  m.c0 = v4{w * w + x * x - y * y - z * z, 2 * (x * y + w * z), 2 * (x * z - w * y), 0} * inv;
+  m.c1 = v4{2 * (x * y - w * z), w * w - x * x + y * y - z * z, 2 * (y * z + w * x), 0} * inv;
+  m.c2 = v4{2 * (x * z + w * y), 2 * (y * z - w * x), w * w - x * x - y * y + z * z, 0} * inv;
+  return inv;
+}
+
+// The rigid map of a blended dual quaternion (DLB normalization): rotation
+// of the real part, translation 2 vec(d conj(r)) / |r|^2.
+SK_INLINE Mat dq_affine(v8 q) {
+  Mat m;
+  const float inv = rotation_of(q, m);
+  const float w = q[0], x = q[1], y = q[2], z = q[3];
+  const float d0 = q[4], d1 = q[5], d2 = q[6], d3 = q[7];
+  m.c3 = v4{-d0 * x + w * d1 - d2 * z + y * d3, -d0 * y + d1 * z - x * d3 + w * d2,
+            -d0 * z + x * d2 + w * d3 - d1 * y, 0} *
+         (2 * inv);
+  return m;
+}
+
+// Quaternion form of a rigid blend, for the fast kernels: r = (w, x, y, z)
+// non-unit, u = its vector part in lanes 0-2, s = 1/|r|^2.
+struct QuatForm {
+  v4 u;
+  float w, s;
+};
+
+SK_INLINE QuatForm quat_form(v4 r) {
+  const v4 sq = r * r;
+  return {__builtin_shufflevector(r, r, 1, 2, 3, 0), r[0],
+          1.0f / (sq[0] + sq[1] + sq[2] + sq[3])};  // >= (heaviest weight)^2 > 0
+}
+
+// R(r) v for a non-unit r: v + s (w t + u x t), t = 2 u x v.
+SK_INLINE v4 rotate(const QuatForm& q, v4 v) {
+  const v4 t = cross(q.u, v) * 2.0f;
+  return v + (t * q.w + cross(q.u, t)) * q.s;
+}
+
+// Translation of a blended dual quaternion: 2 vec(d conj(r)) / |r|^2.
+SK_INLINE v4 translation(const QuatForm& q, v4 d) {
+  const v4 du = __builtin_shufflevector(d, d, 1, 2, 3, 0);
+  return (du * q.w - q.u * d[0] + cross(q.u, du)) * (2.0f * q.s);
+}
+
+enum class Dq { kRigid, kScaled, kPivot };
+
+// Pivot mode's blend: as blend_dq, with each bone's dual part moved so that
+// its rigid map takes the vertex a (DQ space) where the bone's scale takes
+// p: d_k += 1/2 q_k (0, S_k p - a).
+SK_INLINE v8 blend_dq_pivot(const SkinningJob& job, const int32_t* bones, const float* weights,
+                            int32_t k, const float* p, v4 a) {
+  const v8 pivot = load8(job.dq_palette[bones[0]]);
+  v8 acc = {0, 0, 0, 0, 0, 0, 0, 0};
+  for (int32_t j = 0; j < k; ++j) {
+    v8 q = load8(job.dq_palette[bones[j]]);
+    const v8 prod = q * pivot;
+    const float dot = prod[0] + prod[1] + prod[2] + prod[3];
+    const v4 t = (point(to_mat(job.scale_palette[bones[j]]), p) - a) * 0.5f;
+    const float qw = q[0], qx = q[1], qy = q[2], qz = q[3];
+    // (qw, qv) (0, t) = (-qv.t, qw t + qv x t)
+    q[4] += -(qx * t[0] + qy * t[1] + qz * t[2]);
+    q[5] += qw * t[0] + qy * t[2] - qz * t[1];
+    q[6] += qw * t[1] + qz * t[0] - qx * t[2];
+    q[7] += qw * t[2] + qx * t[1] - qy * t[0];
+    acc += q * __builtin_copysignf(weights[j], dot);
+  }
+  return acc;
+}
+
+SK_INLINE Mat linear_only(Mat m) {
+  m.c3 = v4{0, 0, 0, 0};
+  return m;
+}
+
+// DQS map of one vertex, object space.
+template <Dq kMode>
+SK_INLINE Mat dqs_matrix(const SkinningJob& job, const int32_t* bones, const float* weights,
+                         int32_t k, const float* p) {
+  if constexpr (kMode == Dq::kPivot) {
+    const Mat pre = to_mat(job.pre), post = to_mat(job.post);
+    const v4 a = point(pre, p);
+    const Mat rigid = dq_affine(blend_dq_pivot(job, bones, weights, k, p, a));
+    // Linear part P R S (normals and tangents); translation such that the
+    // map takes p exactly where the pivoted blend puts it.
+    Mat m = linear_only(compose(post, compose(rigid, blend(job.scale_palette, bones, weights, k))));
+    const v4 out = point(post, point(rigid, a));
+    m.c3 = out - linear(m, load3(p));
+    return m;
+  } else {
+    const Mat rigid = dq_affine(blend_dq(job.dq_palette, bones, weights, k));
+    if constexpr (kMode == Dq::kRigid) {
+      return rigid;
+    } else {
+      const Mat scale = blend(job.scale_palette, bones, weights, k);
+      return compose(to_mat(job.post), compose(rigid, scale));
+    }
+  }
+}
+
+// COR map of one vertex, object space: p -> P (R S (p - c) + L c).
+template <bool kScaled>
+SK_INLINE Mat cor_matrix(const SkinningJob& job, const int32_t* bones, const float* weights,
+                         int32_t k, const float* center) {
+  Mat lin;
+  rotation_of(blend_dq(job.dq_palette, bones, weights, k), lin);
+  lin.c3 = v4{0, 0, 0, 0};
+  if constexpr (kScaled) lin = linear_only(compose(lin, blend(job.scale_palette, bones, weights, k)));
+  const Mat full = blend(kScaled ? job.cor_palette : job.lbs_palette, bones, weights, k);
+  const v4 c = load3(center);
+  lin.c3 = point(full, c) - linear(lin, c);
+  if constexpr (!kScaled) return lin;
+  return compose(to_mat(job.post), lin);
+}
+
+template <Kernel kKernel>
+SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const int32_t* bones,
+                            const float* weights, int32_t k) {
+  const float* p = job.rest_positions + 3 * v;
+  if constexpr (kKernel == Kernel::kLBS) {
+    return blend(job.lbs_palette, bones, weights, k);
+  } else if constexpr (kKernel == Kernel::kDQSRigid) {
+    return dqs_matrix<Dq::kRigid>(job, bones, weights, k, p);
+  } else if constexpr (kKernel == Kernel::kDQSScaled) {
+    return dqs_matrix<Dq::kScaled>(job, bones, weights, k, p);
+  } else if constexpr (kKernel == Kernel::kDQSPivot) {
+    return dqs_matrix<Dq::kPivot>(job, bones, weights, k, p);
+  } else if constexpr (kKernel == Kernel::kCORRigid || kKernel == Kernel::kCORScaled) {
+    return cor_matrix<kKernel == Kernel::kCORScaled>(job, bones, weights, k, job.centers + 3 * v);
+  } else {
+    constexpr Dq mode = kKernel == Kernel::kBlendRigid    ? Dq::kRigid
+                        : kKernel == Kernel::kBlendScaled ? Dq::kScaled
+                                                          : Dq::kPivot;
+    const Mat a = blend(job.lbs_palette, bones, weights, k);
+    const Mat b = dqs_matrix<mode>(job, bones, weights, k, p);
+    const float f = job.blend_factors[v];
+    return {a.c0 + (b.c0 - a.c0) * f, a.c1 + (b.c1 - a.c1) * f, a.c2 + (b.c2 - a.c2) * f,
+            a.c3 + (b.c3 - a.c3) * f};
+  }
+}
+
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
+void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
+  const int32_t k = job.influences_per_vertex;
+  for (int64_t v = begin; v < end; ++v) {
+    const size_t i3 = 3 * static_cast<size_t>(v);
+    const int32_t* bones = job.bones + static_cast<size_t>(v) * k;
+    const float* weights = job.weights + static_cast<size_t>(v) * k;
+    const v4 p = load3(job.rest_positions + i3);
+    v4 out;
+    if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid) {
+      // Rigid blends in quaternion form: no matrix is built.
+      const v8 dq = blend_dq(job.dq_palette, bones, weights, k);
+      const QuatForm q = quat_form(lo4(dq));
+      if constexpr (kKernel == Kernel::kDQSRigid) {
+        out = rotate(q, p) + translation(q, hi4(dq));
+      } else {
+        const v4 c = load3(job.centers + i3);
+        out = rotate(q, p - c) + point(blend(job.lbs_palette, bones, weights, k), c);
+      }
+      if (kNormals) store_unit(job.out_normals + i3, rotate(q, load3(job.rest_normals + i3)));
+      if (kTangents) store_unit(job.out_tangents + i3, rotate(q, load3(job.rest_tangents + i3)));
+    } else {
+      const Mat m = vertex_matrix<kKernel>(job, v, bones, weights, k);
+      out = point(m, p);
+      if (kNormals) store_unit(job.out_normals + i3, cofactor(m, job.rest_normals + i3));
+      if (kTangents) store_unit(job.out_tangents + i3, linear(m, load3(job.rest_tangents + i3)));
+    }
+    if (kOffsets) out -= p;
+    store3(job.out_positions + i3, out);
+  }
+}
+
+template <Kernel kKernel>
+void run_kernel(const SkinningJob& job, int64_t begin, int64_t end) {
+  const bool normals = job.out_normals && job.rest_normals;
+  const bool tangents = job.out_tangents && job.rest_tangents;
+  const int sel = (normals ? 4 : 0) | (tangents ? 2 : 0) | (job.output_offsets ? 1 : 0);
+  switch (sel) {
+    case 0: return run_range<kKernel, false, false, false>(job, begin, end);
+    case 1: return run_range<kKernel, false, false, true>(job, begin, end);
+    case 2: return run_range<kKernel, false, true, false>(job, begin, end);
+    case 3: return run_range<kKernel, false, true, true>(job, begin, end);
+    case 4: return run_range<kKernel, true, false, false>(job, begin, end);
+    case 5: return run_range<kKernel, true, false, true>(job, begin, end);
+    case 6: return run_range<kKernel, true, true, false>(job, begin, end);
+    default: return run_range<kKernel, true, true, true>(job, begin, end);
+  }
+}
+
+#undef SK_INLINE
+
+}  // namespace
+
+void run(const SkinningJob& job, int64_t begin, int64_t end) {
+  switch (job.kernel) {
+    case Kernel::kLBS: return run_kernel<Kernel::kLBS>(job, begin, end);
+    case Kernel::kDQSRigid: return run_kernel<Kernel::kDQSRigid>(job, begin, end);
+    case Kernel::kDQSScaled: return run_kernel<Kernel::kDQSScaled>(job, begin, end);
+    case Kernel::kDQSPivot: return run_kernel<Kernel::kDQSPivot>(job, begin, end);
+    case Kernel::kCORRigid: return run_kernel<Kernel::kCORRigid>(job, begin, end);
+    case Kernel::kCORScaled: return run_kernel<Kernel::kCORScaled>(job, begin, end);
+    case Kernel::kBlendRigid: return run_kernel<Kernel::kBlendRigid>(job, begin, end);
+    case Kernel::kBlendScaled: return run_kernel<Kernel::kBlendScaled>(job, begin, end);
+    case Kernel::kBlendPivot: return run_kernel<Kernel::kBlendPivot>(job, begin, end);
+  }
+}
+
+}  // namespace SKINKIT_ISA_NS
+}  // namespace skinkit
