@@ -183,6 +183,7 @@ void BoundSkin::deform(const DeformDesc& desc) {
     if (fold) {
       dq_palette_[i] = dual_quaternion_from_rigid(post * split.rigid * pre);
       scale_palette_[i] = to_affine(post * split.scale * pre);
+      cor_palette_[i] = lbs_palette_[i];
     } else {
       dq_palette_[i] = dual_quaternion_from_rigid(split.rigid);
       scale_palette_[i] = to_affine(split.scale * pre);

@@ -297,20 +297,36 @@ PairGrid bin_triangles(const CorDesc& d, const VertexInfluences& vi) {
   return g;
 }
 
-// exp(x) for x <= 0 without branches, so that the cell loop vectorizes:
-// x = n ln 2 + r with |r| <= ln(2) / 2 (Cody and Waite's split of ln 2),
-// exp(r) by its Taylor series to degree 11 (relative error < 1e-14), and
-// 2^n built in the exponent bits. Below -700 it returns exp(-700) ~ 1e-304.
-inline double exp_nonpositive(double x) {
-  x = std::max(x, -700.0);
+// The cell loop works on kLanes cells at once, with GCC/Clang vector
+// extensions (two SSE2 registers on the x86-64 baseline).
+typedef double v4d __attribute__((vector_size(32)));
+typedef int64_t v4i __attribute__((vector_size(32)));
+static_assert(sizeof(v4d) == kLanes * sizeof(double), "one lane per cell");
+
+inline v4d load4(const double* p) {
+  v4d r;
+  std::memcpy(&r, p, sizeof r);
+  return r;
+}
+
+inline double sum_lanes(v4d v) { return ((v[0] + v[1]) + v[2]) + v[3]; }
+
+// exp(x) per lane for x <= 0: x = n ln 2 + r with |r| <= ln(2) / 2 (Cody
+// and Waite's split of ln 2), exp(r) by its Taylor series to degree 11
+// (relative error < 1e-14), 2^n written into the exponent bits. Below -700
+// it returns exp(-700) ~ 1e-304 instead of 0 or a subnormal.
+inline v4d exp_nonpositive(v4d x) {
   constexpr double kLog2e = 1.4426950408889634;
   constexpr double kLn2Hi = 6.93147180369123816490e-01;  // fdlibm's split of ln 2
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
   constexpr double kRound = 6755399441055744.0;  // 1.5 * 2^52: t + kRound rounds t to an integer
-  const double shifted = x * kLog2e + kRound;
-  const double n = shifted - kRound;
-  const double r = (x - n * kLn2Hi) - n * kLn2Lo;
-  double e = 1.0 / 39916800.0;  // 1 / 11!
+  constexpr int64_t kRoundBits = 0x4338000000000000;  // the bits of kRound
+  const v4d lowest = v4d{} - 700.0;
+  x = x < lowest ? lowest : x;
+  const v4d shifted = x * kLog2e + kRound;
+  const v4d n = shifted - kRound;
+  const v4d r = (x - n * kLn2Hi) - n * kLn2Lo;
+  v4d e = v4d{} + 1.0 / 39916800.0;  // 1 / 11!
   e = e * r + 1.0 / 3628800.0;
   e = e * r + 1.0 / 362880.0;
   e = e * r + 1.0 / 40320.0;
@@ -323,19 +339,17 @@ inline double exp_nonpositive(double x) {
   e = e * r + 1.0;
   e = e * r + 1.0;
   // The low bits of `shifted` hold n; move n + 1023 into the exponent field.
-  int64_t bits;
+  v4i bits;
   std::memcpy(&bits, &shifted, sizeof bits);
-  int64_t kRoundBits;
-  std::memcpy(&kRoundBits, &kRound, sizeof kRoundBits);
-  const int64_t scale_bits = (bits - kRoundBits + 1023) << 52;
-  double scale;
+  const v4i scale_bits = (bits - kRoundBits + 1023) << 52;
+  v4d scale;
   std::memcpy(&scale, &scale_bits, sizeof scale);
   return e * scale;
 }
 
-// The center of vertex v, or false if its denominator vanishes. The cells of
-// a pair are summed in kLanes interleaved partial sums (a fixed order, so
-// the result does not depend on threads), then the lanes in order.
+// The center of vertex v, or false if its denominator vanishes. Each lane
+// sums every kLanes-th cell of a pair, then the lanes are added in order: a
+// fixed order, so the result does not depend on the thread count.
 bool vertex_center(const PairGrid& g, const VertexInfluences& vi, int64_t v, double inv_sigma2,
                    double tiny, double out[3]) {
   const Influence* list = vi.of(v);
@@ -344,35 +358,25 @@ bool vertex_center(const PairGrid& g, const VertexInfluences& vi, int64_t v, dou
     for (int32_t j = i + 1; j < vi.count[v]; ++j) {
       const int32_t pair = g.pairs.find(pair_key(list[i].bone, list[j].bone));
       const double a = list[i].weight, b = list[j].weight;
-      double sd[kLanes] = {}, sp[3][kLanes] = {}, sq[3][kLanes] = {}, sr[3][kLanes] = {};
-      for (int64_t c0 = g.begin[pair]; c0 < g.begin[pair + 1]; c0 += kLanes) {
-        for (int l = 0; l < kLanes; ++l) {
-          const size_t c = static_cast<size_t>(c0 + l);
-          const double u = a * g.y[c] - b * g.x[c];
-          const double e = exp_nonpositive(-u * u * inv_sigma2);
-          const double eu = e * u;
-          sd[l] += e * g.d[c];
-          for (int k = 0; k < 3; ++k) {
-            sp[k][l] += e * g.p[k][c];
-            sq[k][l] += eu * g.q[k][c];
-            sr[k][l] += eu * g.r[k][c];
-          }
+      v4d sd = {}, sp[3] = {}, sq[3] = {}, sr[3] = {};
+      for (size_t c = static_cast<size_t>(g.begin[pair]); c < static_cast<size_t>(g.begin[pair + 1]);
+           c += kLanes) {
+        const v4d u = a * load4(&g.y[c]) - b * load4(&g.x[c]);
+        const v4d e = exp_nonpositive(-(u * u) * inv_sigma2);
+        const v4d eu = e * u;
+        sd += e * load4(&g.d[c]);
+        for (int k = 0; k < 3; ++k) {
+          sp[k] += e * load4(&g.p[k][c]);
+          sq[k] += eu * load4(&g.q[k][c]);
+          sr[k] += eu * load4(&g.r[k][c]);
         }
       }
       // Both orders (j, k) and (k, j) of the pair: 2 w_ij w_ik.
       const double w = 2.0 * a * b;
-      double pd = 0.0, pp[3] = {0, 0, 0}, pq[3] = {0, 0, 0}, pr[3] = {0, 0, 0};
-      for (int l = 0; l < kLanes; ++l) {
-        pd += sd[l];
-        for (int k = 0; k < 3; ++k) {
-          pp[k] += sp[k][l];
-          pq[k] += sq[k][l];
-          pr[k] += sr[k][l];
-        }
-      }
-      den += w * pd;
+      den += w * sum_lanes(sd);
       for (int k = 0; k < 3; ++k)
-        num[k] += w * (pp[k] + 2.0 * inv_sigma2 * (b * pq[k] - a * pr[k]));
+        num[k] += w * (sum_lanes(sp[k]) +
+                       2.0 * inv_sigma2 * (b * sum_lanes(sq[k]) - a * sum_lanes(sr[k])));
     }
   }
   if (!(den > tiny)) return false;

@@ -1,0 +1,436 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Every method and kernel variant against double-precision references
+// written independently here, plus the instruction-set builds against the
+// scalar baseline and one thread against two.
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <gtest/gtest.h>
+
+#include "skinkit/bound_skin.hpp"
+#include "skinkit/dual_quaternion.hpp"
+#include "skinkit/error.hpp"
+#include "test_util.hpp"
+
+namespace skinkit {
+namespace {
+
+using test::rotation;
+using test::row_major;
+
+constexpr int kBones = 5;
+
+// Random vertices in a box, 1..4 influences each with random weights, and a
+// per-vertex blend factor and center; unit normals with tangents
+// perpendicular to them.
+struct Scene {
+  int32_t nv = 0;
+  std::vector<float> positions, normals, tangents, factors, centers;
+  std::vector<int32_t> offsets, bones;
+  std::vector<float> weights;
+  std::vector<glm::dmat4> bind, pose;
+};
+
+Scene make_scene(int32_t nv, bool scaled, uint32_t seed = 3) {
+  Scene s;
+  s.nv = nv;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> count(1, 4);
+  for (int32_t v = 0; v < nv; ++v) {
+    glm::dvec3 p(u(rng), u(rng), 2.0 * u(rng));
+    glm::dvec3 n = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)) + glm::dvec3(0, 0, 0.01));
+    glm::dvec3 t = glm::normalize(glm::cross(n, glm::dvec3(0.3, 0.5, 0.8)));
+    for (int c = 0; c < 3; ++c) {
+      s.positions.push_back(float(p[c]));
+      s.normals.push_back(float(n[c]));
+      s.tangents.push_back(float(t[c]));
+      s.centers.push_back(float(p[c] * 0.5));
+    }
+    s.factors.push_back(float(0.5 + 0.5 * u(rng)));
+    s.offsets.push_back(int32_t(s.bones.size()));
+    std::vector<int> bones = {0, 1, 2, 3, 4};
+    std::shuffle(bones.begin(), bones.end(), rng);
+    const int k = count(rng);
+    for (int j = 0; j < k; ++j) {
+      s.bones.push_back(bones[j]);
+      s.weights.push_back(float(0.05 + (u(rng) + 1.0)));
+    }
+  }
+  s.offsets.push_back(int32_t(s.bones.size()));
+  for (int b = 0; b < kBones; ++b) {
+    // Bones along +Y (Blender's length axis) at z = b - 2, rotated a little.
+    const glm::dmat4 rest = glm::translate(glm::dmat4(1.0), glm::dvec3(0.1 * b, 0, b - 2.0)) *
+                            glm::rotate(glm::dmat4(1.0), 0.3 * b, glm::dvec3(0, 0, 1));
+    s.bind.push_back(rest);
+    glm::dmat4 pose = glm::translate(glm::dmat4(1.0), glm::dvec3(0.05 * b, -0.1 * b, 0.02)) *
+                      rotation(0.4 * b - 0.7, {1.0, 0.2 * b, 0.3}, {0, 0, b - 2.0}) * rest;
+    if (scaled && b % 2 == 1) {
+      // Scale in the bone's own frame, non-uniform, and a little shear.
+      glm::dmat4 local(1.0);
+      local[0][0] = 1.3;
+      local[1][1] = 0.7 + 0.1 * b;
+      local[2][2] = 1.1;
+      local[1][0] = 0.1;
+      pose = pose * local;
+    }
+    s.pose.push_back(pose);
+  }
+  return s;
+}
+
+BoundSkin bind_scene(const Scene& s) {
+  const auto bind_rm = row_major(s.bind);
+  BindDesc d;
+  d.num_vertices = s.nv;
+  d.rest_positions = s.positions.data();
+  d.rest_normals = s.normals.data();
+  d.num_bones = kBones;
+  d.bind_matrices = bind_rm.data();
+  d.influences = {s.nv, s.offsets.data(), s.bones.data(), s.weights.data()};
+  BoundSkin skin(d);
+  skin.set_blend_factors(s.factors.data());
+  skin.set_centers(s.centers.data());
+  return skin;
+}
+
+struct Out {
+  std::vector<float> p, n, t;
+};
+
+Out run(BoundSkin& skin, const Scene& s, Method m, DqsScale mode, const glm::dmat4& pre,
+        int isa = -1, int threads = 0) {
+  Out o;
+  o.p.resize(3 * s.nv);
+  o.n.resize(3 * s.nv);
+  o.t.resize(3 * s.nv);
+  const auto pose = row_major(s.pose);
+  double pre16[16], post16[16];
+  store_row_major(pre, pre16);
+  store_row_major(glm::inverse(pre), post16);
+  DeformDesc d;
+  d.method = m;
+  d.dqs_scale = mode;
+  d.num_bones = kBones;
+  d.pose_matrices = pose.data();
+  d.object_to_skeleton = pre16;
+  d.skeleton_to_object = post16;
+  d.out_positions = o.p.data();
+  d.out_normals = o.n.data();
+  d.rest_tangents = s.tangents.data();
+  d.out_tangents = o.t.data();
+  d.isa = isa;
+  d.threads = threads;
+  skin.deform(d);
+  return o;
+}
+
+// --- references, double precision ------------------------------------------
+
+struct Infl {
+  std::vector<std::pair<int, double>> bw;  // normalized, heaviest first
+};
+
+Infl influences_of(const Scene& s, int v) {
+  Infl in;
+  double total = 0;
+  for (int j = s.offsets[v]; j < s.offsets[v + 1]; ++j) {
+    in.bw.push_back({s.bones[j], s.weights[j]});
+    total += s.weights[j];
+  }
+  for (auto& p : in.bw) p.second /= total;
+  std::stable_sort(in.bw.begin(), in.bw.end(), [](auto& a, auto& b) {
+    return a.second != b.second ? a.second > b.second : a.first < b.first;
+  });
+  return in;
+}
+
+glm::dvec3 pos(const Scene& s, int v) {
+  return {s.positions[3 * v], s.positions[3 * v + 1], s.positions[3 * v + 2]};
+}
+
+glm::dvec3 apply(const glm::dmat4& m, glm::dvec3 p) { return glm::dvec3(m * glm::dvec4(p, 1.0)); }
+
+// Blends rigid 4x4 maps as dual quaternions, signs against the first (the
+// heaviest), and returns the rigid map of the normalized blend.
+glm::dmat4 blend_rigid(const std::vector<std::pair<glm::dmat4, double>>& maps) {
+  glm::dquat r0 = glm::quat_cast(glm::dmat3(maps[0].first));
+  glm::dquat real(0, 0, 0, 0), dual(0, 0, 0, 0);
+  for (const auto& [m, w] : maps) {
+    glm::dquat q = glm::quat_cast(glm::dmat3(m));
+    if (glm::dot(q, r0) < 0) q = -q;
+    const glm::dvec3 t(m[3]);
+    const glm::dquat d = 0.5 * (glm::dquat(0, t.x, t.y, t.z) * q);
+    real += w * q;
+    dual += w * d;
+  }
+  const double len = glm::length(real);
+  real = real / len;
+  dual = dual / len;
+  const glm::dquat tq = 2.0 * dual * glm::conjugate(real);
+  glm::dmat4 out = glm::dmat4(glm::mat3_cast(real));
+  out[3] = glm::dvec4(tq.x, tq.y, tq.z, 1.0);
+  return out;
+}
+
+glm::dvec3 reference(const Scene& s, int v, Method m, DqsScale mode, const glm::dmat4& pre) {
+  const glm::dmat4 post = glm::inverse(pre);
+  const Infl in = influences_of(s, v);
+  const glm::dvec3 p = pos(s, v), a = apply(pre, p);
+  auto B = [&](int b) { return s.pose[b] * glm::inverse(s.bind[b]); };
+  glm::dvec3 lbs(0.0);
+  for (auto [b, w] : in.bw) lbs += w * apply(post * B(b) * pre, p);
+  auto dqs = [&]() {
+    std::vector<std::pair<glm::dmat4, double>> maps;
+    glm::dmat4 sc(0.0);
+    for (auto [b, w] : in.bw) {
+      const RigidScale split = split_rigid_scale(s.bind[b], s.pose[b]);
+      if (mode == DqsScale::kTwoPhase) {
+        maps.push_back({split.rigid, w});
+      } else {
+        // Blender 4: the rigid map with the bone's rotation that takes a to B a.
+        glm::dmat4 t = split.rigid;
+        t[3] = glm::dvec4(apply(B(b), a) - glm::dvec3(glm::dmat3(split.rigid) * a), 1.0);
+        maps.push_back({t, w});
+      }
+      sc += w * split.scale;
+    }
+    const glm::dmat4 rigid = blend_rigid(maps);
+    return mode == DqsScale::kTwoPhase ? apply(post * rigid * sc * pre, p) : apply(post * rigid, a);
+  };
+  switch (m) {
+    case Method::kLBS: return lbs;
+    case Method::kDQS: return dqs();
+    case Method::kBlend: {
+      const double f = s.factors[v];
+      return (1 - f) * lbs + f * dqs();
+    }
+    case Method::kCOR: {
+      const glm::dvec3 c(s.centers[3 * v], s.centers[3 * v + 1], s.centers[3 * v + 2]);
+      const glm::dvec3 ca = apply(pre, c);
+      std::vector<std::pair<glm::dmat4, double>> maps;
+      glm::dmat4 sc(0.0);
+      glm::dvec3 moved(0.0);
+      for (auto [b, w] : in.bw) {
+        const RigidScale split = split_rigid_scale(s.bind[b], s.pose[b]);
+        maps.push_back({split.rigid, w});
+        sc += w * split.scale;
+        moved += w * apply(B(b), ca);
+      }
+      const glm::dmat3 r(blend_rigid(maps));
+      return apply(post, r * (glm::dmat3(sc) * (a - ca)) + moved);
+    }
+  }
+  return {};
+}
+
+double max_error(const Scene& s, const Out& o, Method m, DqsScale mode, const glm::dmat4& pre) {
+  double worst = 0;
+  for (int v = 0; v < s.nv; ++v) {
+    const glm::dvec3 r = reference(s, v, m, mode, pre);
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(o.p[3 * v + c] - r[c]));
+  }
+  return worst;
+}
+
+const Method kMethods[] = {Method::kLBS, Method::kDQS, Method::kBlend, Method::kCOR};
+
+std::vector<glm::dmat4> spaces() {
+  // A rigid mesh-to-armature map (bones folded into object space) and one
+  // with object scale (the general kernels).
+  return {rotation(0.7, {0.2, 1, 0.1}, {0.3, 0, 0}),
+          glm::scale(glm::translate(glm::dmat4(1.0), glm::dvec3(0.2, 0.1, 0)),
+                     glm::dvec3(1.5, 0.8, 1.2))};
+}
+
+TEST(Methods, MatchTheDoublePrecisionReferences) {
+  for (bool scaled : {false, true}) {
+    const Scene s = make_scene(600, scaled);
+    BoundSkin skin = bind_scene(s);
+    for (const glm::dmat4& pre : spaces())
+      for (Method m : kMethods)
+        for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot}) {
+          const Out o = run(skin, s, m, mode, pre);
+          EXPECT_LT(max_error(s, o, m, mode, pre), 2e-5)
+              << "method " << int(m) << " mode " << int(mode) << " scaled " << scaled;
+          EXPECT_EQ(skin.last_frame_scaled(), scaled && m != Method::kLBS);
+        }
+  }
+}
+
+TEST(Methods, ScaledBoneSplitIsRigidTimesScaleAboutTheRestHead) {
+  const Scene s = make_scene(1, true);
+  for (int b = 0; b < kBones; ++b) {
+    const RigidScale split = split_rigid_scale(s.bind[b], s.pose[b]);
+    const glm::dmat4 B = s.pose[b] * glm::inverse(s.bind[b]);
+    const glm::dmat4 product = split.rigid * split.scale;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(product[i][j], B[i][j], 1e-12);
+    const glm::dmat3 r(split.rigid);
+    const glm::dmat3 rtr = glm::transpose(r) * r;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) EXPECT_NEAR(rtr[i][j], i == j ? 1.0 : 0.0, 1e-12);
+    EXPECT_EQ(split.scaled, b % 2 == 1);
+    // The scale fixes the bone's rest head.
+    const glm::dvec3 head(s.bind[b][3]);
+    const glm::dvec3 moved = apply(split.scale, head);
+    EXPECT_NEAR(glm::length(moved - head), 0.0, 1e-12);
+  }
+}
+
+TEST(Methods, OneScaledBoneDeformsExactlyLikeItsMatrixInEveryMethod) {
+  // Every vertex on bone 1 only: DQS, COR and BLEND must reproduce B p, in
+  // both scale modes (a single influence leaves nothing to blend).
+  Scene s = make_scene(200, true);
+  for (int32_t v = 0; v < s.nv; ++v) {
+    s.bones[s.offsets[v]] = 1;
+    for (int j = s.offsets[v] + 1; j < s.offsets[v + 1]; ++j) s.weights[j] = 0.0f;
+  }
+  BoundSkin skin = bind_scene(s);
+  for (Method m : kMethods)
+    for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot}) {
+      const Out o = run(skin, s, m, mode, glm::dmat4(1.0));
+      const glm::dmat4 B = s.pose[1] * glm::inverse(s.bind[1]);
+      for (int v = 0; v < s.nv; ++v) {
+        const glm::dvec3 r = apply(B, pos(s, v));
+        for (int c = 0; c < 3; ++c)
+          ASSERT_NEAR(o.p[3 * v + c], r[c], 2e-5) << "method " << int(m) << " mode " << int(mode);
+      }
+    }
+}
+
+TEST(Methods, BlendIsLbsAtZeroAndDqsAtOne) {
+  const Scene s = make_scene(500, true);
+  BoundSkin skin = bind_scene(s);
+  const glm::dmat4 pre = spaces()[1];
+  const Out lbs = run(skin, s, Method::kLBS, DqsScale::kTwoPhase, pre);
+  const Out dqs = run(skin, s, Method::kDQS, DqsScale::kTwoPhase, pre);
+  for (float f : {0.0f, 1.0f, -3.0f, 7.0f}) {  // out of range clamps
+    std::vector<float> factors(s.nv, f);
+    skin.set_blend_factors(factors.data());
+    const Out b = run(skin, s, Method::kBlend, DqsScale::kTwoPhase, pre);
+    const Out& want = f <= 0.0f ? lbs : dqs;
+    for (size_t i = 0; i < b.p.size(); ++i) {
+      ASSERT_NEAR(b.p[i], want.p[i], 1e-5);
+      ASSERT_NEAR(b.n[i], want.n[i], 1e-4);
+    }
+  }
+  std::vector<float> bad(s.nv, 0.5f);
+  bad[7] = std::nanf("");
+  EXPECT_THROW(skin.set_blend_factors(bad.data()), InvalidArgument);
+}
+
+TEST(Methods, NormalsAndTangentsStayUnitAndPerpendicular) {
+  for (bool scaled : {false, true}) {
+    const Scene s = make_scene(400, scaled);
+    BoundSkin skin = bind_scene(s);
+    for (const glm::dmat4& pre : spaces())
+      for (Method m : kMethods)
+        for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot}) {
+          const Out o = run(skin, s, m, mode, pre);
+          for (int v = 0; v < s.nv; ++v) {
+            const glm::dvec3 n(o.n[3 * v], o.n[3 * v + 1], o.n[3 * v + 2]);
+            const glm::dvec3 t(o.t[3 * v], o.t[3 * v + 1], o.t[3 * v + 2]);
+            ASSERT_NEAR(glm::length(n), 1.0, 1e-5);
+            ASSERT_NEAR(glm::length(t), 1.0, 1e-5);
+            ASSERT_NEAR(glm::dot(n, t), 0.0, 1e-4) << "method " << int(m) << " vertex " << v;
+          }
+        }
+  }
+}
+
+TEST(Methods, EveryInstructionSetMatchesTheScalarBaselineAndThreadsDoNotChangeBits) {
+  const Scene s = make_scene(40000, true);  // > 2 chunks of the thread pool
+  BoundSkin skin = bind_scene(s);
+  int compared = 0;
+  for (const glm::dmat4& pre : spaces())
+    for (Method m : kMethods)
+      for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot}) {
+        const Out base = run(skin, s, m, mode, pre, int(Isa::kScalar), 1);
+        for (Isa isa : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512}) {
+          if (!isa_supported(isa)) continue;
+          const Out one = run(skin, s, m, mode, pre, int(isa), 1);
+          const Out two = run(skin, s, m, mode, pre, int(isa), 2);
+          EXPECT_EQ(one.p, two.p) << isa_name(isa);
+          EXPECT_EQ(one.n, two.n) << isa_name(isa);
+          for (size_t i = 0; i < base.p.size(); ++i) {
+            ASSERT_NEAR(one.p[i], base.p[i], 2e-5) << isa_name(isa) << " method " << int(m);
+            ASSERT_NEAR(one.n[i], base.n[i], 2e-4) << isa_name(isa) << " method " << int(m);
+            ASSERT_NEAR(one.t[i], base.t[i], 2e-4) << isa_name(isa) << " method " << int(m);
+          }
+          ++compared;
+        }
+      }
+  EXPECT_GE(compared, 16);
+}
+
+TEST(Methods, MissingPerVertexDataAndUnsupportedIsaAreClearErrors) {
+  const Scene s = make_scene(50, false);
+  const auto bind_rm = row_major(s.bind);
+  BindDesc d;
+  d.num_vertices = s.nv;
+  d.rest_positions = s.positions.data();
+  d.num_bones = kBones;
+  d.bind_matrices = bind_rm.data();
+  d.influences = {s.nv, s.offsets.data(), s.bones.data(), s.weights.data()};
+  BoundSkin skin(d);
+  std::vector<float> out(3 * s.nv);
+  const auto pose = row_major(s.pose);
+  DeformDesc dd;
+  dd.num_bones = kBones;
+  dd.pose_matrices = pose.data();
+  dd.out_positions = out.data();
+  for (Method m : {Method::kBlend, Method::kCOR}) {
+    dd.method = m;
+    try {
+      skin.deform(dd);
+      FAIL() << "expected an error for method " << int(m);
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(m == Method::kBlend ? "blend" : "centers"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  dd.method = Method::kLBS;
+  dd.isa = 9;
+  EXPECT_THROW(skin.deform(dd), InvalidArgument);
+  dd.isa = -1;
+  dd.out_tangents = out.data();  // without rest tangents
+  EXPECT_THROW(skin.deform(dd), InvalidArgument);
+}
+
+TEST(Methods, SmoothPruningFadesAWeightOutWhereItLeavesTheTopK) {
+  // Three bones, K = 2; the third-heaviest weight sweeps past the second.
+  // Hard pruning jumps where they swap; continuous pruning does not.
+  auto pruned = [](float w1, float w2, bool smooth) {
+    const int32_t offsets[2] = {0, 3};
+    const int32_t bones[3] = {0, 1, 2};
+    const float weights[3] = {0.5f, w1, w2};
+    const PackedInfluences p = pack_influences({1, offsets, bones, weights}, 3, 2, 3, smooth);
+    float out[3] = {0, 0, 0};
+    for (int j = 0; j < 2; ++j) out[p.bones[j]] += p.weights[j];
+    return std::vector<float>(out, out + 3);
+  };
+  const float e = 1e-4f;
+  for (bool smooth : {false, true}) {
+    const auto before = pruned(0.25f + e, 0.25f - e, smooth);
+    const auto after = pruned(0.25f - e, 0.25f + e, smooth);
+    double jump = 0;
+    for (int b = 0; b < 3; ++b) jump = std::max(jump, double(std::abs(before[b] - after[b])));
+    if (smooth)
+      EXPECT_LT(jump, 1e-3);
+    else
+      EXPECT_GT(jump, 0.2);
+  }
+  // Continuous pruning: weights minus the dropped one, renormalized.
+  const auto w = pruned(0.3f, 0.2f, true);
+  EXPECT_NEAR(w[0], (0.5 - 0.2) / (0.5 - 0.2 + 0.3 - 0.2), 1e-6);
+  EXPECT_NEAR(w[1], (0.3 - 0.2) / (0.5 - 0.2 + 0.3 - 0.2), 1e-6);
+  EXPECT_EQ(w[2], 0.0f);
+}
+
+}  // namespace
+}  // namespace skinkit
