@@ -190,6 +190,7 @@ struct PairGrid {
   std::vector<int64_t> begin;   // #pairs + 1
   std::vector<double> x, y, d;  // per cell
   std::vector<double> p[3], q[3], r[3];
+  size_t max_cells = 0;         // most cells of one pair, padded
   double total_area = 0.0;
 };
 
@@ -272,8 +273,11 @@ PairGrid bin_triangles(const CorDesc& d, const VertexInfluences& vi) {
   const size_t num_pairs = g.pairs.size();
   g.begin.assign(num_pairs + 1, 0);
   for (int32_t pair : cell_pair) ++g.begin[pair + 1];
-  for (size_t p = 0; p < num_pairs; ++p)
-    g.begin[p + 1] = g.begin[p] + (g.begin[p + 1] + kLanes - 1) / kLanes * kLanes;
+  for (size_t p = 0; p < num_pairs; ++p) {
+    const int64_t padded = (g.begin[p + 1] + kLanes - 1) / kLanes * kLanes;
+    g.max_cells = std::max(g.max_cells, static_cast<size_t>(padded));
+    g.begin[p + 1] = g.begin[p] + padded;
+  }
   const size_t total = static_cast<size_t>(g.begin[num_pairs]);
   for (std::vector<double>* a : {&g.x, &g.y, &g.d}) a->assign(total, 0.0);
   for (int k = 0; k < 3; ++k)
@@ -297,36 +301,35 @@ PairGrid bin_triangles(const CorDesc& d, const VertexInfluences& vi) {
   return g;
 }
 
-// The cell loop works on kLanes cells at once, with GCC/Clang vector
-// extensions (two SSE2 registers on the x86-64 baseline).
-typedef double v4d __attribute__((vector_size(32)));
-typedef int64_t v4i __attribute__((vector_size(32)));
-static_assert(sizeof(v4d) == kLanes * sizeof(double), "one lane per cell");
+// The cell loops use GCC/Clang vector extensions: v2d is one SSE2 register
+// on the x86-64 baseline.
+typedef double v2d __attribute__((vector_size(16)));
+typedef int64_t v2i __attribute__((vector_size(16)));
 
-inline v4d load4(const double* p) {
-  v4d r;
+#define SK_INLINE inline __attribute__((always_inline))
+
+SK_INLINE v2d load2(const double* p) {
+  v2d r;
   std::memcpy(&r, p, sizeof r);
   return r;
 }
-
-inline double sum_lanes(v4d v) { return ((v[0] + v[1]) + v[2]) + v[3]; }
 
 // exp(x) per lane for x <= 0: x = n ln 2 + r with |r| <= ln(2) / 2 (Cody
 // and Waite's split of ln 2), exp(r) by its Taylor series to degree 11
 // (relative error < 1e-14), 2^n written into the exponent bits. Below -700
 // it returns exp(-700) ~ 1e-304 instead of 0 or a subnormal.
-inline v4d exp_nonpositive(v4d x) {
+SK_INLINE v2d exp_nonpositive(v2d x) {
   constexpr double kLog2e = 1.4426950408889634;
   constexpr double kLn2Hi = 6.93147180369123816490e-01;  // fdlibm's split of ln 2
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
   constexpr double kRound = 6755399441055744.0;  // 1.5 * 2^52: t + kRound rounds t to an integer
   constexpr int64_t kRoundBits = 0x4338000000000000;  // the bits of kRound
-  const v4d lowest = v4d{} - 700.0;
+  const v2d lowest = v2d{} - 700.0;
   x = x < lowest ? lowest : x;
-  const v4d shifted = x * kLog2e + kRound;
-  const v4d n = shifted - kRound;
-  const v4d r = (x - n * kLn2Hi) - n * kLn2Lo;
-  v4d e = v4d{} + 1.0 / 39916800.0;  // 1 / 11!
+  const v2d shifted = x * kLog2e + kRound;
+  const v2d n = shifted - kRound;
+  const v2d r = (x - n * kLn2Hi) - n * kLn2Lo;
+  v2d e = v2d{} + 1.0 / 39916800.0;  // 1 / 11!
   e = e * r + 1.0 / 3628800.0;
   e = e * r + 1.0 / 362880.0;
   e = e * r + 1.0 / 40320.0;
@@ -339,44 +342,60 @@ inline v4d exp_nonpositive(v4d x) {
   e = e * r + 1.0;
   e = e * r + 1.0;
   // The low bits of `shifted` hold n; move n + 1023 into the exponent field.
-  v4i bits;
+  v2i bits;
   std::memcpy(&bits, &shifted, sizeof bits);
-  const v4i scale_bits = (bits - kRoundBits + 1023) << 52;
-  v4d scale;
+  const v2i scale_bits = (bits - kRoundBits + 1023) << 52;
+  v2d scale;
   std::memcpy(&scale, &scale_bits, sizeof scale);
   return e * scale;
 }
 
-// The center of vertex v, or false if its denominator vanishes. Each lane
-// sums every kLanes-th cell of a pair, then the lanes are added in order: a
-// fixed order, so the result does not depend on the thread count.
+// Per-thread space for one pair's kernel values E and E u.
+struct Scratch {
+  std::vector<double> e, eu;
+};
+
+// The center of vertex v, or false if its denominator vanishes. Per pair,
+// first the kernel of every cell (independent lanes, so the exp chains
+// overlap), then the sums, each lane summing every other cell and the two
+// lanes added last: a fixed order, so the result does not depend on threads.
 bool vertex_center(const PairGrid& g, const VertexInfluences& vi, int64_t v, double inv_sigma2,
-                   double tiny, double out[3]) {
+                   double tiny, Scratch& scratch, double out[3]) {
   const Influence* list = vi.of(v);
   double num[3] = {0, 0, 0}, den = 0.0;
+  double* ev = scratch.e.data();
+  double* euv = scratch.eu.data();
   for (int32_t i = 0; i < vi.count[v]; ++i) {
     for (int32_t j = i + 1; j < vi.count[v]; ++j) {
       const int32_t pair = g.pairs.find(pair_key(list[i].bone, list[j].bone));
       const double a = list[i].weight, b = list[j].weight;
-      v4d sd = {}, sp[3] = {}, sq[3] = {}, sr[3] = {};
-      for (size_t c = static_cast<size_t>(g.begin[pair]); c < static_cast<size_t>(g.begin[pair + 1]);
-           c += kLanes) {
-        const v4d u = a * load4(&g.y[c]) - b * load4(&g.x[c]);
-        const v4d e = exp_nonpositive(-(u * u) * inv_sigma2);
-        const v4d eu = e * u;
-        sd += e * load4(&g.d[c]);
+      const size_t first = static_cast<size_t>(g.begin[pair]);
+      const size_t count = static_cast<size_t>(g.begin[pair + 1]) - first;
+      const double* x = &g.x[first];
+      const double* y = &g.y[first];
+      for (size_t c = 0; c < count; c += 2) {
+        const v2d u = a * load2(y + c) - b * load2(x + c);
+        const v2d e = exp_nonpositive(-(u * u) * inv_sigma2);
+        const v2d eu = e * u;
+        std::memcpy(ev + c, &e, sizeof e);
+        std::memcpy(euv + c, &eu, sizeof eu);
+      }
+      v2d sd = {}, sp[3] = {}, sq[3] = {}, sr[3] = {};
+      for (size_t c = 0; c < count; c += 2) {
+        const v2d e = load2(ev + c), eu = load2(euv + c);
+        sd += e * load2(&g.d[first + c]);
         for (int k = 0; k < 3; ++k) {
-          sp[k] += e * load4(&g.p[k][c]);
-          sq[k] += eu * load4(&g.q[k][c]);
-          sr[k] += eu * load4(&g.r[k][c]);
+          sp[k] += e * load2(&g.p[k][first + c]);
+          sq[k] += eu * load2(&g.q[k][first + c]);
+          sr[k] += eu * load2(&g.r[k][first + c]);
         }
       }
       // Both orders (j, k) and (k, j) of the pair: 2 w_ij w_ik.
       const double w = 2.0 * a * b;
-      den += w * sum_lanes(sd);
+      den += w * (sd[0] + sd[1]);
       for (int k = 0; k < 3; ++k)
-        num[k] += w * (sum_lanes(sp[k]) +
-                       2.0 * inv_sigma2 * (b * sum_lanes(sq[k]) - a * sum_lanes(sr[k])));
+        num[k] += w * ((sp[k][0] + sp[k][1]) +
+                       2.0 * inv_sigma2 * (b * (sq[k][0] + sq[k][1]) - a * (sr[k][0] + sr[k][1])));
     }
   }
   if (!(den > tiny)) return false;
@@ -448,10 +467,13 @@ CorResult compute_cor_centers(const CorDesc& desc, float* out_centers) {
   std::vector<uint8_t> fallback(static_cast<size_t>(desc.num_vertices), 0);
   parallel_for(desc.num_vertices, kMinVerticesPerChunk, desc.threads,
                [&](int64_t begin, int64_t end) {
+                 Scratch scratch;
+                 scratch.e.resize(grid.max_cells);
+                 scratch.eu.resize(grid.max_cells);
                  for (int64_t v = begin; v < end; ++v) {
                    double c[3];
                    float* out = &out_centers[3 * v];
-                   if (vertex_center(grid, vi, v, inv_sigma2, tiny, c)) {
+                   if (vertex_center(grid, vi, v, inv_sigma2, tiny, scratch, c)) {
                      for (int a = 0; a < 3; ++a) out[a] = static_cast<float>(c[a]);
                    } else {
                      for (int a = 0; a < 3; ++a) out[a] = desc.rest_positions[3 * v + a];

@@ -10,7 +10,7 @@ import bpy
 import numpy as np
 
 from . import binding
-from .source import BindError, DeformSource
+from .source import BindError, DeformSource, dqs_scale_mode
 
 
 def bake_source(obj, depsgraph=None):
@@ -22,7 +22,8 @@ def bake_source(obj, depsgraph=None):
     if s.armature is None:
         raise BindError("The armature of '%s' is missing" % obj.name)
     return DeformSource(obj, s.armature, [b.name for b in s.bones], s.max_influences,
-                        depsgraph or bpy.context.evaluated_depsgraph_get(), fast_read=True)
+                        depsgraph or bpy.context.evaluated_depsgraph_get(), fast_read=True,
+                        smooth_pruning=s.smooth_pruning)
 
 
 @contextlib.contextmanager
@@ -52,14 +53,18 @@ def deform_frames(sources, frames, methods):
     scene = bpy.context.scene
     outputs = {(src.obj.name, m): np.empty((src.num_vertices, 3), dtype=np.float32)
                for src in sources for m in methods}
+    for src in sources:
+        for m in methods:
+            src.prepare(m, src.obj.skinkit.blend_group)
     with modifiers_muted([src.obj for src in sources]):
         for frame in frames:
             scene.frame_set(frame)
             depsgraph = bpy.context.evaluated_depsgraph_get()
             for src in sources:
                 inputs = src.frame_inputs(depsgraph)
+                mode = dqs_scale_mode(src.obj.skinkit)
                 for m in methods:
-                    src.deform(m, inputs, outputs[(src.obj.name, m)])
+                    src.deform(m, inputs, outputs[(src.obj.name, m)], dqs_scale=mode)
             yield frame, outputs
 
 

@@ -13,7 +13,7 @@ import bpy
 import numpy as np
 
 from . import compat
-from .source import BindError, DeformSource
+from .source import CENTERS_ATTRIBUTE, BindError, DeformSource
 
 NODE_GROUP = "SkinKit Deform"
 ATTRIBUTE = "skinkit_position"
@@ -220,7 +220,8 @@ def plan(obj, rebinding=False):
                         % (obj.name, mod.object.name))
     # Reads and checks weights, bones and matrices before anything changes.
     source = DeformSource(obj, mod.object, names, s.max_influences,
-                          bpy.context.evaluated_depsgraph_get(), fast_read=True)
+                          bpy.context.evaluated_depsgraph_get(), fast_read=True,
+                          smooth_pruning=s.smooth_pruning)
     return Plan(mod, names, source)
 
 
@@ -279,6 +280,7 @@ def unbind(obj):
         mod.show_render = s.saved_show_render
     if obj.type == 'MESH':
         compat.remove_attribute(obj.data, ATTRIBUTE)
+        compat.remove_attribute(obj.data, CENTERS_ATTRIBUTE)
     group = bpy.data.node_groups.get(NODE_GROUP)
     if group is not None and group.users == 0:
         bpy.data.node_groups.remove(group)
@@ -288,4 +290,6 @@ def unbind(obj):
     s.deformer_modifier = ""
     s.vertex_count = 0
     s.topology = ""
+    s.cor_key = ""
+    s.cor_fallbacks = 0
     s.bound = False

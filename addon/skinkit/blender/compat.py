@@ -90,3 +90,9 @@ def has_alembic():
     can; Debian's 3.4 is built without it)."""
     return bool(getattr(bpy.app.build_options, "alembic", False)) and \
         hasattr(bpy.ops.wm, "alembic_export")
+
+
+def preserve_volume_scale_mode():
+    """How this Blender's Armature modifier (Preserve Volume) treats bone
+    scale: 'two_phase' up to 3.x, 'pivot' (scale about the vertex) from 4.0."""
+    return "pivot" if VERSION >= (4, 0, 0) else "two_phase"

@@ -23,10 +23,23 @@ class SKINKIT_PT_skinning(bpy.types.Panel):
         obj = context.object
         s = obj.skinkit
         if not s.bound:
-            layout.prop(s, "max_influences")
+            col = layout.column(align=True)
+            col.prop(s, "max_influences")
+            row = col.row()
+            row.active = s.max_influences > 0
+            row.prop(s, "smooth_pruning")
             layout.operator("skinkit.bind", icon='ARMATURE_DATA')
             return
-        layout.prop(s, "method", expand=True)
+        layout.column(align=True).prop(s, "method", expand=True)
+        if s.method == 'BLEND':
+            layout.prop_search(s, "blend_group", obj, "vertex_groups", text="Blend Group")
+            if not s.blend_group:
+                layout.label(text="No group: half Linear, half Dual Quaternion", icon='INFO')
+        if s.method in {'DQS', 'BLEND'}:
+            layout.prop(s, "dqs_scale")
+        if s.method == 'COR':
+            layout.label(text="Centers cached (%d vertices as Linear Blend)" % s.cor_fallbacks
+                         if s.cor_key else "Centers are computed on first use", icon='INFO')
         col = layout.column(align=True)
         col.label(text="Armature: %s" % (s.armature.name if s.armature else "(missing)"),
                   icon='ARMATURE_DATA')

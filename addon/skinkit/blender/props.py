@@ -10,6 +10,19 @@ METHOD_ITEMS = [
             "Preserve Volume"),
     ('DQS', "Dual Quaternion", "Dual quaternion skinning: keeps volume at twisting joints, as "
             "the Armature modifier's Preserve Volume"),
+    ('BLEND', "Blend", "Per-vertex mix of Linear Blend (0) and Dual Quaternion (1), painted "
+              "in a vertex group"),
+    ('COR', "Center of Rotation", "Optimized centers of rotation (Le & Hodgins 2016): "
+            "neither the candy wrapper of Linear Blend nor the bulge of Dual Quaternion at "
+            "bending joints. Centers are computed once from the weights and cached"),
+]
+
+DQS_SCALE_ITEMS = [
+    ('AUTO', "Match Blender", "As this Blender's Preserve Volume: Two-Phase before 4.0, Pivot "
+             "from 4.0"),
+    ('TWO_PHASE', "Two-Phase", "Bone scale and shear blended linearly before the rigid dual "
+                  "quaternion blend (Kavan et al.; Blender 3.x)"),
+    ('PIVOT', "Pivot", "Each bone's scale taken about the vertex (Blender 4.0+)"),
 ]
 
 
@@ -30,6 +43,23 @@ class SkinKitSettings(bpy.types.PropertyGroup):
     method: EnumProperty(name="Method", items=METHOD_ITEMS, default='LBS',
                          description="Skinning method, switchable live",
                          update=_method_changed)
+    blend_group: StringProperty(
+        name="Blend Group", default="",
+        description="Vertex group whose weights mix Linear Blend (0) into Dual Quaternion (1) "
+                    "per vertex for the Blend method; none: 0.5 everywhere",
+        update=_method_changed)
+    dqs_scale: EnumProperty(
+        name="Bone Scale", items=DQS_SCALE_ITEMS, default='AUTO',
+        description="How Dual Quaternion (and Blend) treat scaled bones",
+        update=_method_changed)
+    smooth_pruning: BoolProperty(
+        name="Smooth Pruning", default=False,
+        description="With Max Influences: subtract the largest dropped weight before "
+                    "renormalizing, so that limiting influences does not crease the surface. "
+                    "Takes effect at the next bind")
+    cor_key: StringProperty(options={'HIDDEN'},
+                            description="Hash of the inputs of the cached COR centers")
+    cor_fallbacks: IntProperty(options={'HIDDEN'})
     max_influences: IntProperty(
         name="Max Influences", default=0, min=0, max=64,
         description="Keep only this many heaviest influences per vertex (0 keeps all, as the "

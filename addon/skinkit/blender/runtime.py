@@ -17,7 +17,7 @@ import numpy as np
 from . import binding
 from . import shape_keys
 from .shape_keys import ShapeKeyRest
-from .source import BindError, DeformSource, rest_positions
+from .source import BindError, DeformSource, dqs_scale_mode, rest_positions
 
 
 def _topology_changed(obj, bound_vertices):
@@ -69,7 +69,8 @@ class _Cache:
         self.armature_signature = binding.armature_signature(s.armature)
         try:
             self.source = source or DeformSource(obj, s.armature, _effective_bones(obj),
-                                                 s.max_influences, depsgraph, fast_read)
+                                                 s.max_influences, depsgraph, fast_read,
+                                                 smooth_pruning=s.smooth_pruning)
         except BindError as e:
             self.failure = str(e)
             return
@@ -215,12 +216,14 @@ def _deform(obj, cache, depsgraph, scene, structure):
         source.check_bones()
     inputs = source.frame_inputs(depsgraph)
     pose, to_armature, shape_state = inputs
-    state = (s.method, pose.tobytes(), to_armature.tobytes(),
+    mode = dqs_scale_mode(s)
+    state = (s.method, s.blend_group, mode, pose.tobytes(), to_armature.tobytes(),
              None if shape_state is None else (shape_state[0].tobytes(), shape_state[1]))
     attr = mesh.attributes.get(binding.ATTRIBUTE)
     if state == cache.last_state and attr is not None:
         return
-    source.deform(s.method, inputs, cache.out)
+    source.prepare(s.method, s.blend_group)
+    source.deform(s.method, inputs, cache.out, dqs_scale=mode)
     binding.write_positions(mesh, cache.out)
     _rested.pop(obj.name, None)
     cache.last_state = state

@@ -7,13 +7,19 @@ key deltas); per frame it gathers the pose from the evaluated armature and
 the object-to-armature transform, and deforms.
 """
 
+import hashlib
+
 import numpy as np
 
 from .. import core, native
 from .bone_slots import BoneSlots
 from . import shape_keys
 from .shape_keys import ShapeKeyRest
-from .weights import WeightError, read_influences
+from .weights import WeightError, dense_weights, read_influences
+
+# Mesh attribute caching the COR centers (rest object space), saved with the
+# .blend; Object.skinkit.cor_key says which inputs they were computed from.
+CENTERS_ATTRIBUTE = "skinkit_cor_center"
 
 
 class BindError(Exception):
@@ -33,16 +39,40 @@ def object_to_armature(obj_eval, arm_eval):
             @ np.array(obj_eval.matrix_world, dtype=np.float64))
 
 
+def triangles(mesh):
+    """(T,3) int32 vertex indices of the mesh's triangulation."""
+    mesh.calc_loop_triangles()
+    tris = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("vertices", tris)
+    return tris.reshape(-1, 3)
+
+
+def dqs_scale_mode(settings):
+    """'two_phase' or 'pivot' for Object.skinkit: AUTO follows this
+    Blender's own Preserve Volume (pivot from 4.0)."""
+    from . import compat
+    mode = settings.dqs_scale
+    if mode == 'AUTO':
+        return compat.preserve_volume_scale_mode()
+    return {'TWO_PHASE': "two_phase", 'PIVOT': "pivot"}[mode]
+
+
 class DeformSource:
     """obj deformed by the bones bone_names of arm_obj. Raises BindError.
     fast_read: read weights through Geometry Nodes (operators and bakes only,
     not inside depsgraph handlers; see weights.py)."""
 
-    def __init__(self, obj, arm_obj, bone_names, max_influences, depsgraph, fast_read=False):
+    def __init__(self, obj, arm_obj, bone_names, max_influences, depsgraph, fast_read=False,
+                 smooth_pruning=False):
         self.obj = obj
         self.armature = arm_obj
         self.bone_names = list(bone_names)
         self.max_influences = max_influences
+        self.smooth_pruning = smooth_pruning
+        self.blend_group = None      # the group the blend factors were read from
+        self.blend_factors = None    # (V,) float32
+        self.centers = None          # (V,3) float32
+        self.center_fallbacks = 0
         self.rest = rest_positions(obj.data)
         try:
             self.influences = read_influences(obj, self.bone_names, by_nodes=fast_read)
@@ -84,7 +114,14 @@ class DeformSource:
             self.armature, *self.influences, positions_armature)
         try:
             skin = core.Skin(self.rest, self.slots.bind_matrices(arm_eval), offsets, bones,
-                             weights, max_influences=self.max_influences)
+                             weights, max_influences=self.max_influences,
+                             smooth_pruning=self.smooth_pruning)
+            # Per-vertex data survives a re-split of B-Bones (the centers keep
+            # the split they were computed with).
+            if self.blend_factors is not None:
+                skin.set_blend_factors(self.blend_factors)
+            if self.centers is not None:
+                skin.set_centers(self.centers)
         except (ValueError, MemoryError, native.SkinKitError) as e:
             raise BindError("Cannot bind '%s': %s" % (self.obj.name, e)) from None
         self.close()
@@ -133,15 +170,67 @@ class DeformSource:
                 self._bind(arm_eval, to_armature, positions)
         return pose, to_armature, shape_state
 
-    def deform(self, method, inputs, out):
-        """Deforms into out ((V,3) float32) from frame_inputs()."""
+    def prepare(self, method, blend_group=""):
+        """Makes sure the per-vertex data of method is in the skin: BLEND's
+        factors from blend_group (0.5 everywhere without one), COR's centers
+        (from the mesh's cache attribute when its key matches, otherwise
+        computed and cached there)."""
+        if method == "BLEND" and (self.blend_factors is None or self.blend_group != blend_group):
+            if blend_group:
+                if blend_group not in self.obj.vertex_groups:
+                    raise BindError("Vertex group '%s' for the LBS/DQS blend is missing from '%s'; "
+                                    "pick another in the SkinKit panel" % (blend_group,
+                                                                            self.obj.name))
+                factors = dense_weights(self.obj, [blend_group])[blend_group]
+            else:
+                factors = np.full(self.num_vertices, 0.5, dtype=np.float32)
+            self.skin.set_blend_factors(factors)
+            self.blend_factors, self.blend_group = factors, blend_group
+        if method == "COR" and self.centers is None:
+            self._load_or_compute_centers()
+
+    def centers_key(self):
+        """Hash of everything the COR centers depend on: rest shape, weights,
+        bone slots, pruning, topology."""
+        h = hashlib.blake2b(digest_size=16)
+        for a in (self.rest, *self.influences, triangles(self.obj.data),
+                  np.asarray(self.slots.segments, dtype=np.int32)):
+            h.update(np.ascontiguousarray(a).tobytes())
+        h.update(repr((self.max_influences, self.smooth_pruning)).encode())
+        return h.hexdigest()
+
+    def _load_or_compute_centers(self):
+        from . import compat
+        mesh = self.obj.data
+        key = self.centers_key()
+        attr = mesh.attributes.get(CENTERS_ATTRIBUTE)
+        s = self.obj.skinkit
+        if (attr is not None and s.cor_key == key and attr.data_type == 'FLOAT_VECTOR'
+                and attr.domain == 'POINT' and len(attr.data) == self.num_vertices):
+            centers = np.empty(self.num_vertices * 3, dtype=np.float32)
+            attr.data.foreach_get("vector", centers)
+            centers = centers.reshape(-1, 3)
+            self.skin.set_centers(centers)
+            self.center_fallbacks = s.cor_fallbacks
+        else:
+            centers, self.center_fallbacks = self.skin.compute_centers(triangles(mesh))
+            attr = compat.float_vector_attribute(mesh, CENTERS_ATTRIBUTE)
+            attr.data.foreach_set("vector", centers.reshape(-1))
+            s.cor_key = key
+            s.cor_fallbacks = self.center_fallbacks
+        self.centers = centers
+
+    def deform(self, method, inputs, out, dqs_scale="two_phase"):
+        """Deforms into out ((V,3) float32) from frame_inputs(); prepare()
+        must have run for BLEND and COR."""
         pose, to_armature, shape_state = inputs
         try:
             from_armature = np.linalg.inv(to_armature)
         except np.linalg.LinAlgError:
             raise BindError("'%s' or its armature has a zero scale" % self.obj.name) from None
         rest = self.shape.rest(shape_state) if shape_state is not None else None
-        self.skin.deform(method, pose, to_armature, from_armature, out=out, rest_positions=rest)
+        self.skin.deform(method, pose, to_armature, from_armature, out=out, rest_positions=rest,
+                         dqs_scale=dqs_scale)
         return out
 
     def close(self):
