@@ -183,7 +183,7 @@ VertexInfluences merge_influences(const CorDesc& d) {
 //   d = x y A,   P = x y C + y X + x Y,   Q = x y X,   R = x y Y
 // so that, with E = exp(-u^2 / sigma^2) and u = a y - b x,
 //   f A = E d,   f C + f_x X + f_y Y = E P + (2 / sigma^2) E u (b Q - a R).
-constexpr int32_t kLanes = 4;
+constexpr int32_t kLanes = 2;  // cells per vector (v2d below)
 
 struct PairGrid {
   IndexMap pairs;               // (lo, hi) bone ids -> pair index
@@ -329,18 +329,13 @@ SK_INLINE v2d exp_nonpositive(v2d x) {
   const v2d shifted = x * kLog2e + kRound;
   const v2d n = shifted - kRound;
   const v2d r = (x - n * kLn2Hi) - n * kLn2Lo;
-  v2d e = v2d{} + 1.0 / 39916800.0;  // 1 / 11!
-  e = e * r + 1.0 / 3628800.0;
-  e = e * r + 1.0 / 362880.0;
-  e = e * r + 1.0 / 40320.0;
-  e = e * r + 1.0 / 5040.0;
-  e = e * r + 1.0 / 720.0;
-  e = e * r + 1.0 / 120.0;
-  e = e * r + 1.0 / 24.0;
-  e = e * r + 1.0 / 6.0;
-  e = e * r + 0.5;
-  e = e * r + 1.0;
-  e = e * r + 1.0;
+  // Estrin's scheme: independent halves, a short dependency chain.
+  const v2d r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+  const v2d p01 = 1.0 + r, p23 = 1.0 / 2 + r * (1.0 / 6);
+  const v2d p45 = 1.0 / 24 + r * (1.0 / 120), p67 = 1.0 / 720 + r * (1.0 / 5040);
+  const v2d p89 = 1.0 / 40320 + r * (1.0 / 362880);
+  const v2d p1011 = 1.0 / 3628800 + r * (1.0 / 39916800);
+  const v2d e = (p01 + r2 * p23) + r4 * (p45 + r2 * p67) + r8 * (p89 + r2 * p1011);
   // The low bits of `shifted` hold n; move n + 1023 into the exponent field.
   v2i bits;
   std::memcpy(&bits, &shifted, sizeof bits);
