@@ -8,7 +8,8 @@ against Blender's own Armature modifier, in the same run.
 A tube of V vertices around a chain of 64 bones, 4 influences per vertex, two
 keyframed poses; per frame the scene is scrubbed (frame_set) and the
 depsgraph evaluated, as the viewport does. Prints ms/frame for the Armature
-modifier (LBS and DQS) and for SkinKit (LBS and DQS), and their ratios.
+modifier (LBS and DQS) and for SkinKit (all four methods), their ratios, and
+the share of SkinKit's frame spent in the native deform.
 """
 
 import argparse
@@ -97,42 +98,86 @@ def build_scene(num_vertices):
     return obj
 
 
-def time_scrub(frames):
+class NativeTimer:
+    """Adds up the time spent inside the native deform (skinkit.core.Skin.deform)."""
+
+    def __init__(self):
+        from skinkit.core import skin
+        self.skin = skin
+        self.original = skin.Skin.deform
+        self.seconds = 0.0
+        timer = self
+
+        def timed(this, *args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return timer.original(this, *args, **kwargs)
+            finally:
+                timer.seconds += time.perf_counter() - start
+        skin.Skin.deform = timed
+
+    def close(self):
+        self.skin.Skin.deform = self.original
+
+
+def time_scrub(frames, timer=None):
+    """Median ms per frame over `frames` scrubs, and the mean ms per frame
+    spent in the native deform (with a timer)."""
     scene = bpy.context.scene
     samples = []
+    native = 0.0
     for i in range(frames + 2):
+        if timer is not None:
+            timer.seconds = 0.0
         start = time.perf_counter()
         scene.frame_set(1 + i % 2)
         bpy.context.evaluated_depsgraph_get()
         samples.append(time.perf_counter() - start)
-    return 1000.0 * float(np.median(samples[2:]))
+        if timer is not None and i >= 2:
+            native += timer.seconds
+    return 1000.0 * float(np.median(samples[2:])), 1000.0 * native / frames
 
 
 def main():
     args = parse_args()
-    print("Blender %s, live update per frame (median ms over %d frames)"
-          % (bpy.app.version_string, args.frames))
-    print("%10s %10s %10s %10s %10s %8s %8s" % ("vertices", "Arm LBS", "Arm DQS", "SK LBS",
-                                                "SK DQS", "LBS x", "DQS x"))
+    import skinkit.core as sk
+    info = sk.runtime_info()
+    print("Blender %s, live update per frame (median ms over %d frames); native deform on %d "
+          "threads, %s" % (bpy.app.version_string, args.frames, info["threads"], info["isa"]))
+    print("%10s %8s %8s | %8s %8s %8s %8s | %6s %6s | %s" % (
+        "vertices", "Arm LBS", "Arm DQS", "SK LBS", "SK DQS", "SK BLEND", "SK COR", "LBS x",
+        "DQS x", "native share LBS/DQS/BLEND/COR"))
     for n in args.vertices:
         obj = build_scene(n)
         mod = obj.modifiers["Armature"]
         mod.use_deform_preserve_volume = False
-        arm_lbs = time_scrub(args.frames)
+        arm_lbs, _ = time_scrub(args.frames)
         mod.use_deform_preserve_volume = True
-        arm_dqs = time_scrub(args.frames)
+        arm_dqs, _ = time_scrub(args.frames)
         mod.use_deform_preserve_volume = False
         bpy.context.view_layer.objects.active = obj
         t0 = time.perf_counter()
         assert bpy.ops.skinkit.bind() == {'FINISHED'}
         bind_s = time.perf_counter() - t0
-        obj.skinkit.method = 'LBS'
-        sk_lbs = time_scrub(args.frames)
-        obj.skinkit.method = 'DQS'
-        sk_dqs = time_scrub(args.frames)
-        print("%10d %10.2f %10.2f %10.2f %10.2f %8.2f %8.2f   (bind %.2f s)"
-              % (len(obj.data.vertices), arm_lbs, arm_dqs, sk_lbs, sk_dqs, arm_lbs / sk_lbs,
-                 arm_dqs / sk_dqs, bind_s))
+        timer = NativeTimer()
+        try:
+            times, shares = {}, {}
+            for method in ("LBS", "DQS", "BLEND", "COR"):
+                t0 = time.perf_counter()
+                obj.skinkit.method = method  # COR: computes (and caches) the centers
+                setup_s = time.perf_counter() - t0
+                total, native = time_scrub(args.frames, timer)
+                times[method], shares[method] = total, native / total
+                if method == "COR":
+                    centers_s = setup_s
+        finally:
+            timer.close()
+        print("%10d %8.2f %8.2f | %8.2f %8.2f %8.2f %8.2f | %6.2f %6.2f | %s   (bind %.2f s, "
+              "COR centers %.2f s)"
+              % (len(obj.data.vertices), arm_lbs, arm_dqs, times["LBS"], times["DQS"],
+                 times["BLEND"], times["COR"], arm_lbs / times["LBS"], arm_dqs / times["DQS"],
+                 "/".join("%.0f%%" % (100 * shares[m]) for m in ("LBS", "DQS", "BLEND", "COR")),
+                 bind_s, centers_s))
 
 
 main()

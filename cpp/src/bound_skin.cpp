@@ -111,6 +111,8 @@ BoundSkin::BoundSkin(const BindDesc& desc) {
   dq_palette_.resize(num_bones_ + 1);
   scale_palette_.resize(num_bones_ + 1);
   cor_palette_.resize(num_bones_ + 1);
+  if (num_bones_ + 1 <= kMaxSignTableSlots)
+    sign_table_.resize(static_cast<size_t>(num_bones_ + 1) * (num_bones_ + 1));
 }
 
 void BoundSkin::set_blend_factors(const float* factors) {
@@ -199,6 +201,20 @@ void BoundSkin::deform(const DeformDesc& desc) {
   dq_palette_[id] = DualQuatf{{1, 0, 0, 0}, {0, 0, 0, 0}};
   scale_palette_[id] = to_affine(fold ? glm::dmat4(1.0) : pre);
   cor_palette_[id] = scale_palette_[id];
+  // The sign rule as a table for small palettes (a lookup per influence
+  // instead of a dot product); the same decisions as the loop's own test.
+  const int32_t slots = num_bones_ + 1;
+  const bool use_table = needs_dq && slots <= kMaxSignTableSlots;
+  if (use_table) {
+    for (int32_t a = 0; a < slots; ++a) {
+      const float* qa = dq_palette_[a].real;
+      for (int32_t b = 0; b < slots; ++b) {
+        const float* qb = dq_palette_[b].real;
+        const float dot = (qb[0] * qa[0] + qb[1] * qa[1]) + (qb[2] * qa[2] + qb[3] * qa[3]);
+        sign_table_[static_cast<size_t>(a) * slots + b] = std::copysign(1.0f, dot);
+      }
+    }
+  }
   const bool scaled = any_scale || !fold;
   last_scaled_ = any_scale;
 
@@ -214,6 +230,8 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.centers = centers_.empty() ? nullptr : centers_.data();
   job.lbs_palette = lbs_palette_.data();
   job.dq_palette = dq_palette_.data();
+  job.sign_table = use_table ? sign_table_.data() : nullptr;
+  job.palette_size = slots;
   job.scale_palette = scale_palette_.data();
   job.cor_palette = cor_palette_.data();
   if (!fold) {

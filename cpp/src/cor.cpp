@@ -15,12 +15,15 @@
 //   sum_t f(x_t, y_t) a_t      ~ f A                  (the linear term is 0)
 //   sum_t f(x_t, y_t) a_t c_t  ~ f C + f_x X + f_y Y
 //
-// so the error is second order in the cell width h: at most about
-// h^2 / sigma^2 relative to the cell's share. With h = sigma / 8 (N = 80 for
-// the default sigma 0.1) centers agree with the exact formula to ~1e-4 of the
-// mesh size (tests/cpp/test_cor.cpp measures it). A vertex then costs the
-// occupied cells of its K(K-1)/2 pairs: for smooth weights the occupied cells
-// of a pair lie along a curve, O(N) of them.
+// so the error is second order in the cell width h, about h^2 / sigma^2
+// relative to a cell's share. The grid: h = sigma / 8, so N = 80 for the
+// default sigma 0.1 (at least 16, at most 32768 cells per axis). Measured
+// against the exact formula (tests/cpp/test_cor.cpp), centers agree to
+// < 1e-5 of the bounding-box diagonal on smooth weights and < 5e-5 with
+// random weights; with h = sigma / 4 it is ~4e-4, and without the first-order
+// terms ~10x worse at either h. A vertex costs the occupied cells of its
+// K(K-1)/2 pairs: for smooth weights they lie along a curve, O(N) per pair;
+// noisy weights fill a band of the grid.
 #include "skinkit/cor.hpp"
 
 #include <algorithm>
@@ -38,7 +41,7 @@ namespace {
 // Grid cells per sigma along each weight axis, and the bounds of N.
 constexpr double kCellsPerSigma = 8.0;
 constexpr int32_t kMinCells = 16;
-constexpr int32_t kMaxCells = 4096;  // N * N fits the low 32 bits of a cell key
+constexpr int32_t kMaxCells = 1 << 15;  // N * N fits the low 32 bits of a cell key
 
 // A denominator at or below this fraction of the total area is treated as 0.
 constexpr double kTinyDenominator = 1e-24;
@@ -203,8 +206,14 @@ PairGrid bin_triangles(const CorDesc& d, const VertexInfluences& vi) {
       for (int32_t j = i + 1; j < vi.count[v]; ++j)
         g.pairs.find_or_insert(pair_key(list[i].bone, list[j].bone));
   }
-  const int32_t n = std::clamp(static_cast<int32_t>(std::ceil(kCellsPerSigma / d.sigma)),
-                               kMinCells, kMaxCells);
+  const double wanted = std::ceil(kCellsPerSigma / d.sigma);
+  const int32_t n = static_cast<int32_t>(
+      std::clamp(wanted, static_cast<double>(kMinCells), static_cast<double>(kMaxCells)));
+  // Where the grid cannot be made fine enough (sigma < kCellsPerSigma /
+  // kMaxCells), the kernel varies too much across a cell for the first-order
+  // terms to help: cells are then taken at their mean only (a convex
+  // combination of centroids, still, just coarser).
+  const bool first_order = wanted <= kMaxCells;
 
   // Accumulate raw sums per (pair, cell), in triangle order: cell i's sums
   // are sum a, sum a x, sum a y, sum a c, sum a x c, sum a y c.
@@ -248,7 +257,7 @@ PairGrid bin_triangles(const CorDesc& d, const VertexInfluences& vi) {
         const int32_t ix = std::min(n - 1, static_cast<int32_t>(x * n));
         const int32_t iy = std::min(n - 1, static_cast<int32_t>(y * n));
         const uint64_t key = (static_cast<uint64_t>(pair) << 32) |
-                             static_cast<uint32_t>(ix * n + iy);
+                             (static_cast<uint64_t>(ix) * n + iy);
         const int32_t cell = cell_index.find_or_insert(key);
         if (cell == static_cast<int32_t>(sums.size())) {
           sums.emplace_back();
@@ -291,8 +300,8 @@ PairGrid bin_triangles(const CorDesc& d, const VertexInfluences& vi) {
     g.y[c] = y;
     g.d[c] = x * y * s.a;
     for (int k = 0; k < 3; ++k) {
-      const double cx = s.xc[k] - x * s.c[k];  // sum a_t (x_t - x) c_t
-      const double cy = s.yc[k] - y * s.c[k];  // sum a_t (y_t - y) c_t
+      const double cx = first_order ? s.xc[k] - x * s.c[k] : 0.0;  // sum a_t (x_t - x) c_t
+      const double cy = first_order ? s.yc[k] - y * s.c[k] : 0.0;  // sum a_t (y_t - y) c_t
       g.p[k][c] = x * y * s.c[k] + y * cx + x * cy;
       g.q[k][c] = x * y * cx;
       g.r[k][c] = x * y * cy;
@@ -306,19 +315,19 @@ PairGrid bin_triangles(const CorDesc& d, const VertexInfluences& vi) {
 typedef double v2d __attribute__((vector_size(16)));
 typedef int64_t v2i __attribute__((vector_size(16)));
 
-#define SK_INLINE inline __attribute__((always_inline))
-
-SK_INLINE v2d load2(const double* p) {
+[[gnu::always_inline]] inline v2d load2(const double* p) {
   v2d r;
   std::memcpy(&r, p, sizeof r);
   return r;
 }
 
-// exp(x) per lane for x <= 0: x = n ln 2 + r with |r| <= ln(2) / 2 (Cody
-// and Waite's split of ln 2), exp(r) by its Taylor series to degree 11
+// exp(x) per lane for x <= 0, because the kernel's exp is most of the cost
+// and std::exp does not vectorize: x = n ln 2 + r with |r| <= ln(2) / 2
+// (Cody and Waite's split of ln 2), exp(r) by its Taylor series to degree 11
 // (relative error < 1e-14), 2^n written into the exponent bits. Below -700
-// it returns exp(-700) ~ 1e-304 instead of 0 or a subnormal.
-SK_INLINE v2d exp_nonpositive(v2d x) {
+// it returns exp(-700) ~ 1e-304 instead of 0 or a subnormal. The rounding
+// trick needs IEEE arithmetic as written: no -ffast-math for this file.
+[[gnu::always_inline]] inline v2d exp_nonpositive(v2d x) {
   constexpr double kLog2e = 1.4426950408889634;
   constexpr double kLn2Hi = 6.93147180369123816490e-01;  // fdlibm's split of ln 2
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
@@ -366,9 +375,9 @@ bool vertex_center(const PairGrid& g, const VertexInfluences& vi, int64_t v, dou
       const double a = list[i].weight, b = list[j].weight;
       const size_t first = static_cast<size_t>(g.begin[pair]);
       const size_t count = static_cast<size_t>(g.begin[pair + 1]) - first;
-      const double* x = &g.x[first];
-      const double* y = &g.y[first];
-      for (size_t c = 0; c < count; c += 2) {
+      const double* x = g.x.data() + first;
+      const double* y = g.y.data() + first;
+      for (size_t c = 0; c < count; c += kLanes) {
         const v2d u = a * load2(y + c) - b * load2(x + c);
         const v2d e = exp_nonpositive(-(u * u) * inv_sigma2);
         const v2d eu = e * u;
@@ -376,13 +385,13 @@ bool vertex_center(const PairGrid& g, const VertexInfluences& vi, int64_t v, dou
         std::memcpy(euv + c, &eu, sizeof eu);
       }
       v2d sd = {}, sp[3] = {}, sq[3] = {}, sr[3] = {};
-      for (size_t c = 0; c < count; c += 2) {
+      for (size_t c = 0; c < count; c += kLanes) {
         const v2d e = load2(ev + c), eu = load2(euv + c);
-        sd += e * load2(&g.d[first + c]);
+        sd += e * load2(g.d.data() + first + c);
         for (int k = 0; k < 3; ++k) {
-          sp[k] += e * load2(&g.p[k][first + c]);
-          sq[k] += eu * load2(&g.q[k][first + c]);
-          sr[k] += eu * load2(&g.r[k][first + c]);
+          sp[k] += e * load2(g.p[k].data() + first + c);
+          sq[k] += eu * load2(g.q[k].data() + first + c);
+          sr[k] += eu * load2(g.r[k].data() + first + c);
         }
       }
       // Both orders (j, k) and (k, j) of the pair: 2 w_ij w_ik.

@@ -55,11 +55,9 @@ SK_INLINE Mat to_mat(const ColumnAffine& a) {
   return m;
 }
 
-SK_INLINE v4 load3(const float* p) {
-  v4 r = {0, 0, 0, 0};
-  __builtin_memcpy(&r, p, 3 * sizeof(float));
-  return r;
-}
+// From three scalar loads: a 12-byte memcpy into a 16-byte vector would
+// make the CPU forward a partial store, a stall per vertex.
+SK_INLINE v4 load3(const float* p) { return v4{p[0], p[1], p[2], 0.0f}; }
 
 SK_INLINE void store3(float* p, v4 v) { __builtin_memcpy(p, &v, 3 * sizeof(float)); }
 
@@ -161,10 +159,16 @@ SK_INLINE v4 hi4(v8 a) { return __builtin_shufflevector(a, a, 4, 5, 6, 7); }
 
 // Blended dual quaternion (real in lanes 0-3, dual in 4-7), each bone's sign
 // aligned with the vertex's heaviest influence. Not normalized.
-SK_INLINE v8 blend_dq(const DualQuatf* palette, const int32_t* bones, const float* weights,
+SK_INLINE v8 blend_dq(const SkinningJob& job, const int32_t* bones, const float* weights,
                       int32_t k) {
+  const DualQuatf* palette = job.dq_palette;
   const v8 pivot = load8(palette[bones[0]]);
   v8 acc = pivot * weights[0];
+  if (job.sign_table) {
+    const float* signs = job.sign_table + static_cast<size_t>(bones[0]) * job.palette_size;
+    for (int32_t j = 1; j < k; ++j) acc += load8(palette[bones[j]]) * (weights[j] * signs[bones[j]]);
+    return acc;
+  }
   for (int32_t j = 1; j < k; ++j) {
     const v8 q = load8(palette[bones[j]]);
     const v4 prod = lo4(q) * lo4(pivot);
@@ -224,6 +228,80 @@ SK_INLINE v4 translation(const QuatForm& q, v4 d) {
   return (du * q.w - q.u * d[0] + cross(q.u, du)) * (2.0f * q.s);
 }
 
+// --- 8 vertices at a time, for the rigid kernels ---------------------------
+// The dual quaternions are blended per vertex (contiguous loads), then the
+// eight blends are transposed so that normalization, rotation and
+// translation run one vertex per lane, with no shuffles or horizontal sums.
+
+typedef int32_t v8i __attribute__((vector_size(32)));
+
+// In place: rows[i] lane c -> rows[c] lane i.
+SK_INLINE void transpose8(v8* r) {
+  const v8 t0 = __builtin_shufflevector(r[0], r[1], 0, 8, 1, 9, 4, 12, 5, 13);
+  const v8 t1 = __builtin_shufflevector(r[0], r[1], 2, 10, 3, 11, 6, 14, 7, 15);
+  const v8 t2 = __builtin_shufflevector(r[2], r[3], 0, 8, 1, 9, 4, 12, 5, 13);
+  const v8 t3 = __builtin_shufflevector(r[2], r[3], 2, 10, 3, 11, 6, 14, 7, 15);
+  const v8 t4 = __builtin_shufflevector(r[4], r[5], 0, 8, 1, 9, 4, 12, 5, 13);
+  const v8 t5 = __builtin_shufflevector(r[4], r[5], 2, 10, 3, 11, 6, 14, 7, 15);
+  const v8 t6 = __builtin_shufflevector(r[6], r[7], 0, 8, 1, 9, 4, 12, 5, 13);
+  const v8 t7 = __builtin_shufflevector(r[6], r[7], 2, 10, 3, 11, 6, 14, 7, 15);
+  const v8 u0 = __builtin_shufflevector(t0, t2, 0, 1, 8, 9, 4, 5, 12, 13);
+  const v8 u1 = __builtin_shufflevector(t0, t2, 2, 3, 10, 11, 6, 7, 14, 15);
+  const v8 u2 = __builtin_shufflevector(t1, t3, 0, 1, 8, 9, 4, 5, 12, 13);
+  const v8 u3 = __builtin_shufflevector(t1, t3, 2, 3, 10, 11, 6, 7, 14, 15);
+  const v8 u4 = __builtin_shufflevector(t4, t6, 0, 1, 8, 9, 4, 5, 12, 13);
+  const v8 u5 = __builtin_shufflevector(t4, t6, 2, 3, 10, 11, 6, 7, 14, 15);
+  const v8 u6 = __builtin_shufflevector(t5, t7, 0, 1, 8, 9, 4, 5, 12, 13);
+  const v8 u7 = __builtin_shufflevector(t5, t7, 2, 3, 10, 11, 6, 7, 14, 15);
+  r[0] = __builtin_shufflevector(u0, u4, 0, 1, 2, 3, 8, 9, 10, 11);
+  r[4] = __builtin_shufflevector(u0, u4, 4, 5, 6, 7, 12, 13, 14, 15);
+  r[1] = __builtin_shufflevector(u1, u5, 0, 1, 2, 3, 8, 9, 10, 11);
+  r[5] = __builtin_shufflevector(u1, u5, 4, 5, 6, 7, 12, 13, 14, 15);
+  r[2] = __builtin_shufflevector(u2, u6, 0, 1, 2, 3, 8, 9, 10, 11);
+  r[6] = __builtin_shufflevector(u2, u6, 4, 5, 6, 7, 12, 13, 14, 15);
+  r[3] = __builtin_shufflevector(u3, u7, 0, 1, 2, 3, 8, 9, 10, 11);
+  r[7] = __builtin_shufflevector(u3, u7, 4, 5, 6, 7, 12, 13, 14, 15);
+}
+
+// x, y, z of 8 consecutive vertices of an (V,3) array.
+struct Soa3 {
+  v8 x, y, z;
+};
+
+SK_INLINE Soa3 load_soa(const float* p) {
+  return {v8{p[0], p[3], p[6], p[9], p[12], p[15], p[18], p[21]},
+          v8{p[1], p[4], p[7], p[10], p[13], p[16], p[19], p[22]},
+          v8{p[2], p[5], p[8], p[11], p[14], p[17], p[20], p[23]}};
+}
+
+SK_INLINE void store_soa(float* p, const Soa3& a) {
+  for (int i = 0; i < 8; ++i) {
+    p[3 * i] = a.x[i];
+    p[3 * i + 1] = a.y[i];
+    p[3 * i + 2] = a.z[i];
+  }
+}
+
+// R(q) a for 8 non-unit quaternions (w, u) with s = 1/|q|^2:
+// a + s (w t + u x t), t = 2 u x a.
+SK_INLINE Soa3 rotate8(v8 w, const Soa3& u, v8 s, const Soa3& a) {
+  const v8 tx = 2.0f * (u.y * a.z - u.z * a.y);
+  const v8 ty = 2.0f * (u.z * a.x - u.x * a.z);
+  const v8 tz = 2.0f * (u.x * a.y - u.y * a.x);
+  return {a.x + s * (w * tx + (u.y * tz - u.z * ty)), a.y + s * (w * ty + (u.z * tx - u.x * tz)),
+          a.z + s * (w * tz + (u.x * ty - u.y * tx))};
+}
+
+SK_INLINE Soa3 unit8(const Soa3& a) {
+  const v8 len2 = a.x * a.x + a.y * a.y + a.z * a.z;
+  v8 inv;
+  for (int i = 0; i < 8; ++i) inv[i] = len2[i] > 0.0f ? 1.0f / __builtin_sqrtf(len2[i]) : 0.0f;
+  return {a.x * inv, a.y * inv, a.z * inv};
+}
+
+SK_INLINE Soa3 sub(const Soa3& a, const Soa3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+SK_INLINE Soa3 add(const Soa3& a, const Soa3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+
 enum class Dq { kRigid, kScaled, kPivot };
 
 // Pivot mode's blend: as blend_dq, with each bone's dual part moved so that
@@ -269,7 +347,7 @@ SK_INLINE Mat dqs_matrix(const SkinningJob& job, const int32_t* bones, const flo
     m.c3 = out - linear(m, load3(p));
     return m;
   } else {
-    const Mat rigid = dq_affine(blend_dq(job.dq_palette, bones, weights, k));
+    const Mat rigid = dq_affine(blend_dq(job, bones, weights, k));
     if constexpr (kMode == Dq::kRigid) {
       return rigid;
     } else {
@@ -284,7 +362,7 @@ template <bool kScaled>
 SK_INLINE Mat cor_matrix(const SkinningJob& job, const int32_t* bones, const float* weights,
                          int32_t k, const float* center) {
   Mat lin;
-  rotation_of(blend_dq(job.dq_palette, bones, weights, k), lin);
+  rotation_of(blend_dq(job, bones, weights, k), lin);
   lin.c3 = v4{0, 0, 0, 0};
   if constexpr (kScaled) lin = linear_only(compose(lin, blend(job.scale_palette, bones, weights, k)));
   const Mat full = blend(kScaled ? job.cor_palette : job.lbs_palette, bones, weights, k);
@@ -331,7 +409,7 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
     v4 out;
     if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid) {
       // Rigid blends in quaternion form: no matrix is built.
-      const v8 dq = blend_dq(job.dq_palette, bones, weights, k);
+      const v8 dq = blend_dq(job, bones, weights, k);
       const QuatForm q = quat_form(lo4(dq));
       if constexpr (kKernel == Kernel::kDQSRigid) {
         out = rotate(q, p) + translation(q, hi4(dq));
@@ -352,20 +430,81 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
   }
 }
 
+// The rigid kernels (DQS, COR), 8 vertices per step; the caller finishes the
+// last (end - begin) % 8 with run_range. Returns where it stopped.
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
+int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
+  const int32_t k = job.influences_per_vertex;
+  int64_t v = begin;
+  for (; v + 8 <= end; v += 8) {
+    v8 q[8];
+    float mc[3][8];  // COR: the LBS image of each vertex's center
+    for (int i = 0; i < 8; ++i) {
+      const size_t vi = static_cast<size_t>(v + i);
+      const int32_t* bones = job.bones + vi * k;
+      const float* weights = job.weights + vi * k;
+      q[i] = blend_dq(job, bones, weights, k);
+      if constexpr (kKernel == Kernel::kCORRigid) {
+        const v4 c = point(blend(job.lbs_palette, bones, weights, k), job.centers + 3 * vi);
+        mc[0][i] = c[0];
+        mc[1][i] = c[1];
+        mc[2][i] = c[2];
+      }
+    }
+    transpose8(q);  // q[c] = component c of the 8 blends
+    const v8 w = q[0];
+    const Soa3 u{q[1], q[2], q[3]};
+    const v8 s = 1.0f / (w * w + u.x * u.x + u.y * u.y + u.z * u.z);
+    const size_t i3 = 3 * static_cast<size_t>(v);
+    const Soa3 p = load_soa(job.rest_positions + i3);
+    Soa3 out;
+    if constexpr (kKernel == Kernel::kDQSRigid) {
+      // Translation 2 s (w du - dw u + u x du).
+      const v8 dw = q[4];
+      const Soa3 du{q[5], q[6], q[7]};
+      const Soa3 t{2.0f * s * (w * du.x - dw * u.x + (u.y * du.z - u.z * du.y)),
+                   2.0f * s * (w * du.y - dw * u.y + (u.z * du.x - u.x * du.z)),
+                   2.0f * s * (w * du.z - dw * u.z + (u.x * du.y - u.y * du.x))};
+      out = add(rotate8(w, u, s, p), t);
+    } else {
+      const Soa3 c = load_soa(job.centers + i3);
+      Soa3 moved;
+      __builtin_memcpy(&moved.x, mc[0], sizeof(v8));
+      __builtin_memcpy(&moved.y, mc[1], sizeof(v8));
+      __builtin_memcpy(&moved.z, mc[2], sizeof(v8));
+      out = add(rotate8(w, u, s, sub(p, c)), moved);
+    }
+    if (kOffsets) out = sub(out, p);
+    store_soa(job.out_positions + i3, out);
+    if (kNormals)
+      store_soa(job.out_normals + i3, unit8(rotate8(w, u, s, load_soa(job.rest_normals + i3))));
+    if (kTangents)
+      store_soa(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
+  }
+  return v;
+}
+
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
+void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
+  if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid)
+    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
+  run_range<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
+}
+
 template <Kernel kKernel>
 void run_kernel(const SkinningJob& job, int64_t begin, int64_t end) {
   const bool normals = job.out_normals && job.rest_normals;
   const bool tangents = job.out_tangents && job.rest_tangents;
   const int sel = (normals ? 4 : 0) | (tangents ? 2 : 0) | (job.output_offsets ? 1 : 0);
   switch (sel) {
-    case 0: return run_range<kKernel, false, false, false>(job, begin, end);
-    case 1: return run_range<kKernel, false, false, true>(job, begin, end);
-    case 2: return run_range<kKernel, false, true, false>(job, begin, end);
-    case 3: return run_range<kKernel, false, true, true>(job, begin, end);
-    case 4: return run_range<kKernel, true, false, false>(job, begin, end);
-    case 5: return run_range<kKernel, true, false, true>(job, begin, end);
-    case 6: return run_range<kKernel, true, true, false>(job, begin, end);
-    default: return run_range<kKernel, true, true, true>(job, begin, end);
+    case 0: return run_block<kKernel, false, false, false>(job, begin, end);
+    case 1: return run_block<kKernel, false, false, true>(job, begin, end);
+    case 2: return run_block<kKernel, false, true, false>(job, begin, end);
+    case 3: return run_block<kKernel, false, true, true>(job, begin, end);
+    case 4: return run_block<kKernel, true, false, false>(job, begin, end);
+    case 5: return run_block<kKernel, true, false, true>(job, begin, end);
+    case 6: return run_block<kKernel, true, true, false>(job, begin, end);
+    default: return run_block<kKernel, true, true, true>(job, begin, end);
   }
 }
 

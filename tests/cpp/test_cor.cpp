@@ -260,11 +260,33 @@ TEST(Cor, BinnedCentersMatchTheExactFormulaOnACylinder) {
 }
 
 TEST(Cor, BinnedCentersMatchTheExactFormulaWithRandomWeights) {
+  // Measured: ~3e-5 of the diagonal (cor.cpp's grid, h = sigma / 8).
   for (uint32_t seed : {7u, 8u, 9u}) {
     const Mesh m = make_random_sheet(18, seed);
     const double err = max_error_vs_exact(m, 0.1f);
-    EXPECT_LT(err, 1e-3) << "seed " << seed;
+    EXPECT_LT(err, 2e-4) << "seed " << seed;
     RecordProperty("max_error_seed_" + std::to_string(seed), std::to_string(err));
+  }
+}
+
+TEST(Cor, BinnedCentersMatchTheExactFormulaWithFourInfluences) {
+  const Mesh m = make_chain_tube(40, 12, 6, 4);
+  for (float sigma : {0.1f, 0.01f}) EXPECT_LT(max_error_vs_exact(m, sigma), 1e-4) << sigma;
+}
+
+TEST(Cor, ExtremeSigmasGiveFiniteCentersInsideTheMesh) {
+  const Mesh m = make_random_sheet(18, 3);
+  for (float sigma : {1e-6f, 1e-3f, 100.0f}) {
+    const auto c = centers_of(m, nullptr, 1, sigma);
+    for (int32_t v = 0; v < m.num_vertices; ++v) {
+      ASSERT_TRUE(std::isfinite(c[3 * v]) && std::isfinite(c[3 * v + 1]) &&
+                  std::isfinite(c[3 * v + 2]))
+          << "sigma " << sigma << " vertex " << v;
+      EXPECT_GE(c[3 * v], -1e-3f) << "sigma " << sigma << " vertex " << v;
+      EXPECT_LE(c[3 * v], 1.001f) << "sigma " << sigma << " vertex " << v;
+      EXPECT_GE(c[3 * v + 2], -1e-3f) << "sigma " << sigma << " vertex " << v;
+      EXPECT_LE(c[3 * v + 2], 1.001f) << "sigma " << sigma << " vertex " << v;
+    }
   }
 }
 

@@ -248,7 +248,7 @@ std::vector<glm::dmat4> spaces() {
 
 TEST(Methods, MatchTheDoublePrecisionReferences) {
   for (bool scaled : {false, true}) {
-    const Scene s = make_scene(600, scaled);
+    const Scene s = make_scene(603, scaled);  // 8-vertex blocks and a remainder
     BoundSkin skin = bind_scene(s);
     for (const glm::dmat4& pre : spaces())
       for (Method m : kMethods)

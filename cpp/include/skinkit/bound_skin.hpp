@@ -101,6 +101,9 @@ class BoundSkin {
   std::vector<DualQuatf> dq_palette_;
   std::vector<ColumnAffine> scale_palette_;
   std::vector<ColumnAffine> cor_palette_;
+  // Palettes up to this size get the per-frame sign table (<= 64 KB).
+  static constexpr int32_t kMaxSignTableSlots = 128;
+  std::vector<float> sign_table_;
   bool last_scaled_ = false;
 };
 

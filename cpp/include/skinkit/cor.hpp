@@ -11,8 +11,9 @@
 //   s(w_p, w_v) = sum_{j != k} w_pj w_pk w_vj w_vk exp(-(w_pj w_vk - w_pk w_vj)^2 / sigma^2)
 //
 // over ordered pairs of distinct bones. A vertex whose denominator is zero
-// (a single influence, or no triangle with area shares two of its bones)
-// gets its own rest position: COR skinning then equals LBS for it.
+// or below 1e-24 of the mesh's area (a single influence, or no triangle with
+// area shares two of its bones) gets its own rest position: COR skinning
+// then equals LBS for it.
 #pragma once
 
 #include <cstdint>
@@ -44,7 +45,10 @@ struct CorResult {
 //
 // Cost: O(T K^2) to bin the triangles, then per vertex its bone pairs times
 // the occupied cells of each pair's weight grid (see cor.cpp), not O(V T).
-// The result is the same for every thread count.
+// The centers match the formula above to better than 1e-4 of the mesh's
+// size (~1e-5 for smooth weights) for sigma >= 2.5e-4; the grid stops
+// refining below that. The result is the same,
+// bit for bit, for every thread count.
 //
 // Throws InvalidArgument, naming the argument, on negative counts, null
 // pointers, K < 1, triangle indices out of range, non-finite positions,

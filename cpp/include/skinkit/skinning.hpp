@@ -77,6 +77,11 @@ struct SkinningJob {
 
   const ColumnAffine* lbs_palette = nullptr;    // object space -> object space (LBS, BLEND)
   const DualQuatf* dq_palette = nullptr;    // rigid part, DQ space (DQS, COR, BLEND)
+  // Optional: sign_table[a * palette_size + b] = +1 or -1, the sign of
+  // dot(real(q_a), real(q_b)) >= 0 (the DQS sign rule), precomputed per frame
+  // for small palettes so the loop does a lookup instead of a dot product.
+  const float* sign_table = nullptr;
+  int32_t palette_size = 0;
   const ColumnAffine* scale_palette = nullptr;  // object space -> DQ space ("Scaled" kernels)
   const ColumnAffine* cor_palette = nullptr;    // object space -> DQ space, full affine (COR)
   ColumnAffine pre = kIdentityAffine;   // object -> DQ space ("Pivot")
