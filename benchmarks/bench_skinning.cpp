@@ -76,7 +76,7 @@ double bytes_per_vertex(skinkit::Method m, bool normals) {
 
 // Bandwidth (bytes read + written per second) of a plain copy of 256 MB on
 // `threads` threads, best of 5; measured once per thread count.
-double copy_bandwidth(int32_t threads) {
+double copy_bandwidth_on(int32_t threads) {
   static double cached[3] = {0, 0, 0};
   double& bw = cached[std::min(threads, 2)];
   if (bw > 0) return bw;
@@ -93,6 +93,14 @@ double copy_bandwidth(int32_t threads) {
   }
   bw = 2.0 * double(n) / best;
   return bw;
+}
+
+// The best copy bandwidth on up to `threads` threads (on a shared VM two
+// threads can copy slower than one): the floor is what memory can deliver.
+double copy_bandwidth(int32_t threads) {
+  double best = copy_bandwidth_on(1);
+  for (int32_t t = 2; t <= threads; ++t) best = std::max(best, copy_bandwidth_on(t));
+  return best;
 }
 
 const char* method_name(skinkit::Method m) {

@@ -193,7 +193,6 @@ struct PairGrid {
   std::vector<int64_t> begin;   // #pairs + 1
   std::vector<double> x, y, d;  // per cell
   std::vector<double> p[3], q[3], r[3];
-  size_t max_cells = 0;         // most cells of one pair, padded
   double total_area = 0.0;
 };
 
@@ -284,7 +283,6 @@ PairGrid bin_triangles(const CorDesc& d, const VertexInfluences& vi) {
   for (int32_t pair : cell_pair) ++g.begin[pair + 1];
   for (size_t p = 0; p < num_pairs; ++p) {
     const int64_t padded = (g.begin[p + 1] + kLanes - 1) / kLanes * kLanes;
-    g.max_cells = std::max(g.max_cells, static_cast<size_t>(padded));
     g.begin[p + 1] = g.begin[p] + padded;
   }
   const size_t total = static_cast<size_t>(g.begin[num_pairs]);
@@ -354,44 +352,46 @@ typedef int64_t v2i __attribute__((vector_size(16)));
   return e * scale;
 }
 
-// Per-thread space for one pair's kernel values E and E u.
-struct Scratch {
-  std::vector<double> e, eu;
-};
+// Cells per block of the two passes below (their kernel values sit on the
+// stack: the per-vertex loop allocates nothing and so cannot throw).
+constexpr size_t kBlock = 256;
+static_assert(kBlock % kLanes == 0, "blocks hold whole vectors");
 
-// The center of vertex v, or false if its denominator vanishes. Per pair,
-// first the kernel of every cell (independent lanes, so the exp chains
-// overlap), then the sums, each lane summing every other cell and the two
-// lanes added last: a fixed order, so the result does not depend on threads.
+// The center of vertex v, or false if its denominator vanishes. Per block of
+// a pair's cells, first the kernel of every cell (independent lanes, so the
+// exp chains overlap), then the sums, each lane summing every other cell and
+// the two lanes added last: a fixed order, so the result does not depend on
+// the thread count.
 bool vertex_center(const PairGrid& g, const VertexInfluences& vi, int64_t v, double inv_sigma2,
-                   double tiny, Scratch& scratch, double out[3]) {
+                   double tiny, double out[3]) {
   const Influence* list = vi.of(v);
   double num[3] = {0, 0, 0}, den = 0.0;
-  double* ev = scratch.e.data();
-  double* euv = scratch.eu.data();
+  double ev[kBlock], euv[kBlock];
   for (int32_t i = 0; i < vi.count[v]; ++i) {
     for (int32_t j = i + 1; j < vi.count[v]; ++j) {
       const int32_t pair = g.pairs.find(pair_key(list[i].bone, list[j].bone));
       const double a = list[i].weight, b = list[j].weight;
-      const size_t first = static_cast<size_t>(g.begin[pair]);
-      const size_t count = static_cast<size_t>(g.begin[pair + 1]) - first;
-      const double* x = g.x.data() + first;
-      const double* y = g.y.data() + first;
-      for (size_t c = 0; c < count; c += kLanes) {
-        const v2d u = a * load2(y + c) - b * load2(x + c);
-        const v2d e = exp_nonpositive(-(u * u) * inv_sigma2);
-        const v2d eu = e * u;
-        std::memcpy(ev + c, &e, sizeof e);
-        std::memcpy(euv + c, &eu, sizeof eu);
-      }
       v2d sd = {}, sp[3] = {}, sq[3] = {}, sr[3] = {};
-      for (size_t c = 0; c < count; c += kLanes) {
-        const v2d e = load2(ev + c), eu = load2(euv + c);
-        sd += e * load2(g.d.data() + first + c);
-        for (int k = 0; k < 3; ++k) {
-          sp[k] += e * load2(g.p[k].data() + first + c);
-          sq[k] += eu * load2(g.q[k].data() + first + c);
-          sr[k] += eu * load2(g.r[k].data() + first + c);
+      const size_t end = static_cast<size_t>(g.begin[pair + 1]);
+      for (size_t first = static_cast<size_t>(g.begin[pair]); first < end; first += kBlock) {
+        const size_t count = std::min(kBlock, end - first);
+        const double* x = g.x.data() + first;
+        const double* y = g.y.data() + first;
+        for (size_t c = 0; c < count; c += kLanes) {
+          const v2d u = a * load2(y + c) - b * load2(x + c);
+          const v2d e = exp_nonpositive(-(u * u) * inv_sigma2);
+          const v2d eu = e * u;
+          std::memcpy(ev + c, &e, sizeof e);
+          std::memcpy(euv + c, &eu, sizeof eu);
+        }
+        for (size_t c = 0; c < count; c += kLanes) {
+          const v2d e = load2(ev + c), eu = load2(euv + c);
+          sd += e * load2(g.d.data() + first + c);
+          for (int k = 0; k < 3; ++k) {
+            sp[k] += e * load2(g.p[k].data() + first + c);
+            sq[k] += eu * load2(g.q[k].data() + first + c);
+            sr[k] += eu * load2(g.r[k].data() + first + c);
+          }
         }
       }
       // Both orders (j, k) and (k, j) of the pair: 2 w_ij w_ik.
@@ -471,13 +471,10 @@ CorResult compute_cor_centers(const CorDesc& desc, float* out_centers) {
   std::vector<uint8_t> fallback(static_cast<size_t>(desc.num_vertices), 0);
   parallel_for(desc.num_vertices, kMinVerticesPerChunk, desc.threads,
                [&](int64_t begin, int64_t end) {
-                 Scratch scratch;
-                 scratch.e.resize(grid.max_cells);
-                 scratch.eu.resize(grid.max_cells);
                  for (int64_t v = begin; v < end; ++v) {
                    double c[3];
                    float* out = &out_centers[3 * v];
-                   if (vertex_center(grid, vi, v, inv_sigma2, tiny, scratch, c)) {
+                   if (vertex_center(grid, vi, v, inv_sigma2, tiny, c)) {
                      for (int a = 0; a < 3; ++a) out[a] = static_cast<float>(c[a]);
                    } else {
                      for (int a = 0; a < 3; ++a) out[a] = desc.rest_positions[3 * v + a];

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -250,12 +251,18 @@ double max_error_vs_exact(const Mesh& m, float sigma) {
   return worst / m.diagonal();
 }
 
+std::string scientific(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2e", x);
+  return text;
+}
+
 TEST(Cor, BinnedCentersMatchTheExactFormulaOnACylinder) {
   const Mesh m = make_cylinder();
   for (float sigma : {0.1f, 0.05f, 0.3f}) {
     const double err = max_error_vs_exact(m, sigma);
     EXPECT_LT(err, 1e-4) << "sigma " << sigma;
-    RecordProperty("max_error_sigma_" + std::to_string(sigma), std::to_string(err));
+    RecordProperty("max_error_sigma_" + std::to_string(sigma), scientific(err));
   }
 }
 
@@ -265,7 +272,7 @@ TEST(Cor, BinnedCentersMatchTheExactFormulaWithRandomWeights) {
     const Mesh m = make_random_sheet(18, seed);
     const double err = max_error_vs_exact(m, 0.1f);
     EXPECT_LT(err, 2e-4) << "seed " << seed;
-    RecordProperty("max_error_seed_" + std::to_string(seed), std::to_string(err));
+    RecordProperty("max_error_seed_" + std::to_string(seed), scientific(err));
   }
 }
 
