@@ -271,6 +271,10 @@ def unbind(obj):
     """Restores what bind changed: the Armature modifier's state, no SkinKit
     modifier, no SkinKit attribute. Safe on a half-broken binding."""
     s = obj.skinkit
+    from . import compare
+    compare.disable(obj)
+    if s.compare:
+        s.compare = False
     deformer = deformer_modifier(obj)
     if deformer is not None:
         obj.modifiers.remove(deformer)

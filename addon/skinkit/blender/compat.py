@@ -96,3 +96,40 @@ def preserve_volume_scale_mode():
     """How this Blender's Armature modifier (Preserve Volume) treats bone
     scale: 'two_phase' up to 3.x, 'pivot' (scale about the vertex) from 4.0."""
     return "pivot" if VERSION >= (4, 0, 0) else "two_phase"
+
+
+def new_color_attribute(mesh, name):
+    """A point-domain float colour attribute (a colour attribute in 3.2+)."""
+    if hasattr(mesh, "color_attributes"):
+        return mesh.color_attributes.new(name, 'FLOAT_COLOR', 'POINT')
+    return mesh.attributes.new(name, 'FLOAT_COLOR', 'POINT')  # pragma: no cover
+
+
+def set_active_color(mesh, attr):
+    """Makes attr the colour attribute Solid mode's Attribute colour shows."""
+    colors = getattr(mesh, "color_attributes", None)
+    if colors is None:
+        return
+    if hasattr(colors, "active_color_name"):  # 4.x
+        colors.active_color_name = attr.name
+    else:
+        colors.active_color = attr
+    if hasattr(colors, "render_color_index"):
+        index = next((i for i, a in enumerate(colors) if a.name == attr.name), None)
+        if index is not None:
+            colors.render_color_index = index
+
+
+def show_attribute_colors(screen):
+    """Every 3D view of screen in Solid mode, coloured by the active colour
+    attribute ('VERTEX' is the enum of Attribute colour in 3.x and 4.x)."""
+    count = 0
+    for area in screen.areas:
+        if area.type != 'VIEW_3D':
+            continue
+        for space in area.spaces:
+            if space.type == 'VIEW_3D':
+                space.shading.type = 'SOLID'
+                space.shading.color_type = 'VERTEX'
+                count += 1
+    return count

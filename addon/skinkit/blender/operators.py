@@ -89,7 +89,7 @@ class SKINKIT_OT_rebind(bpy.types.Operator):
     def execute(self, context):
         done, failed = [], []
         for obj in _targets(context, bound=True):
-            method = obj.skinkit.method
+            method, comparing = obj.skinkit.method, obj.skinkit.compare
             try:
                 planned = binding.plan(obj, rebinding=True)
             except BindError as e:
@@ -100,10 +100,66 @@ class SKINKIT_OT_rebind(bpy.types.Operator):
             binding.bind(obj, planned)
             runtime.adopt(obj, planned.source)  # before the method: its update would build one
             obj.skinkit.method = method
+            obj.skinkit.compare = comparing
             done.append(obj)
         return _report_all(self, done, failed, "Rebound")
 
 
-CLASSES = (SKINKIT_OT_bind, SKINKIT_OT_unbind, SKINKIT_OT_rebind)
+class SKINKIT_OT_compare_select(bpy.types.Operator):
+    """Select the vertices where the two compared methods differ most (see them in Edit Mode)"""
+    bl_idname = "skinkit.compare_select"
+    bl_label = "Select Most Affected"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    fraction: bpy.props.FloatProperty(
+        name="Fraction", default=0.5, min=0.0, max=1.0, subtype='FACTOR',
+        description="Select vertices whose difference is at least this fraction of the largest")
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH' and obj.skinkit.bound and obj.skinkit.compare
+
+    def execute(self, context):
+        from . import compare
+        obj = context.object
+        if obj.mode == 'EDIT':
+            self.report({'ERROR'}, "Leave Edit Mode first: the comparison is paused there")
+            return {'CANCELLED'}
+        count = compare.select_most_affected(obj, self.fraction)
+        if count is None:
+            self.report({'ERROR'}, "No compared frame yet: change frame or pose once")
+            return {'CANCELLED'}
+        self.report({'INFO'}, "Selected %d vertices of '%s' (Tab to see them in Edit Mode)"
+                    % (count, obj.name))
+        return {'FINISHED'}
+
+
+class SKINKIT_OT_compare_show_heat(bpy.types.Operator):
+    """Show the heat map: Solid mode with Attribute colour in this window's 3D views"""
+    bl_idname = "skinkit.compare_show_heat"
+    bl_label = "Show Heat in Viewport"
+    bl_options = {'REGISTER'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return (obj is not None and obj.type == 'MESH' and obj.skinkit.compare
+                and getattr(context, "screen", None) is not None)
+
+    def execute(self, context):
+        from . import compare, compat
+        mesh = context.object.data
+        attr = mesh.color_attributes.get(compare.HEAT_ATTRIBUTE)
+        if attr is not None:
+            compat.set_active_color(mesh, attr)
+        if not compat.show_attribute_colors(context.screen):
+            self.report({'ERROR'}, "No 3D viewport in this window")
+            return {'CANCELLED'}
+        return {'FINISHED'}
+
+
+CLASSES = (SKINKIT_OT_bind, SKINKIT_OT_unbind, SKINKIT_OT_rebind, SKINKIT_OT_compare_select,
+           SKINKIT_OT_compare_show_heat)
 
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

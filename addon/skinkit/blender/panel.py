@@ -60,6 +60,68 @@ class SKINKIT_PT_skinning(bpy.types.Panel):
         row.operator("skinkit.unbind", icon='X')
 
 
+class SKINKIT_PT_compare(bpy.types.Panel):
+    bl_label = "Compare"
+    bl_idname = "SKINKIT_PT_compare"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "modifier"
+    bl_parent_id = "SKINKIT_PT_skinning"
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH' and obj.skinkit.bound
+
+    def draw_header(self, context):
+        self.layout.prop(context.object.skinkit, "compare", text="")
+
+    def draw(self, context):
+        from . import compare
+        layout = self.layout
+        obj = context.object
+        s = obj.skinkit
+        layout.active = s.compare
+        layout.prop(s, "compare_method")
+        row = layout.row(align=True)
+        row.prop(s, "compare_style", text="")
+        row.prop(s, "compare_color", text="")
+        row = layout.row(align=True)
+        row.prop(s, "compare_side_by_side")
+        sub = row.row(align=True)
+        sub.active = s.compare_side_by_side
+        sub.prop(s, "compare_offset", text="")
+        layout.prop(s, "compare_heat")
+        if s.compare_heat != 'NONE':
+            row = layout.row(align=True)
+            row.prop(s, "compare_auto_range")
+            sub = row.row(align=True)
+            sub.active = not s.compare_auto_range
+            sub.prop(s, "compare_range")
+        fig = compare.figures.get(obj.name)
+        if not s.compare or fig is None:
+            return
+        col = layout.column(align=True)
+        if fig.heat_mode == 'DIFFERENCE':
+            col.label(text="Heat: blue 0 to red %.4g (distance)" % fig.heat_scale, icon='COLOR')
+        elif fig.heat_mode == 'STRESS':
+            col.label(text="Heat: blue -%.1f%% .. white 0 .. red +%.1f%% (area)"
+                      % (100 * fig.heat_scale, 100 * fig.heat_scale), icon='COLOR')
+        for method in (s.method, s.compare_method):
+            v = fig.volume.get(method)
+            col.label(text="Volume %s: %s" % (_METHOD_NAMES.get(method, method),
+                                             "open mesh" if v is None else "%+.2f%%" % v))
+        col.label(text="Distance: max %.4g (%.2f%% of size), mean %.4g"
+                  % (fig.max_distance, 100 * fig.max_distance / max(fig.diagonal, 1e-12),
+                     fig.mean_distance))
+        row = layout.row(align=True)
+        row.operator("skinkit.compare_select", icon='RESTRICT_SELECT_OFF')
+        row.operator("skinkit.compare_show_heat", icon='SHADING_SOLID')
+
+
+_METHOD_NAMES = {'LBS': "Linear", 'DQS': "Dual Quat", 'BLEND': "Blend", 'COR': "CoR"}
+
+
 def _note(layout, text, icon, width):
     box = layout.box()
     col = box.column(align=True)
@@ -81,7 +143,7 @@ def _wrap(text, width):
     return lines
 
 
-CLASSES = (SKINKIT_PT_skinning,)
+CLASSES = (SKINKIT_PT_skinning, SKINKIT_PT_compare)
 
 
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -2,8 +2,8 @@
 """Per-object settings, saved with the .blend: Object.skinkit."""
 
 import bpy
-from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, IntProperty,
-                       PointerProperty, StringProperty)
+from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
+                       FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
 
 METHOD_ITEMS = [
     ('LBS', "Linear Blend", "Linear blend skinning, as the Armature modifier without "
@@ -29,6 +29,36 @@ DQS_SCALE_ITEMS = [
 def _method_changed(self, context):
     from . import runtime
     runtime.request_update(self.id_data)
+
+
+def _compare_toggled(self, context):
+    from . import compare, runtime
+    obj = self.id_data
+    if self.compare and self.bound:
+        compare.enable(obj)
+    else:
+        compare.disable(obj)
+    runtime.request_update(obj)
+
+
+def _compare_style_changed(self, context):
+    from . import compare, runtime
+    compare.style_changed(self.id_data)
+    runtime.request_update(self.id_data)
+
+
+COMPARE_STYLE_ITEMS = [
+    ('WIRE', "Wireframe", "The second method drawn as a wireframe in front of the mesh"),
+    ('TRANSLUCENT', "Translucent", "The second method drawn as a translucent surface in the "
+                    "chosen colour (Solid mode, Material colour)"),
+]
+
+HEAT_ITEMS = [
+    ('NONE', "None", "No heat map"),
+    ('DIFFERENCE', "Difference", "Per-vertex distance between the two methods"),
+    ('STRESS', "Stress", "Change of the surface area around each vertex against rest, current "
+               "method: blue where it shrinks (collapse), red where it grows (bulge, stretch)"),
+]
 
 
 def _is_armature(self, obj):
@@ -57,6 +87,36 @@ class SkinKitSettings(bpy.types.PropertyGroup):
         description="With Max Influences: subtract the largest dropped weight before "
                     "renormalizing, so that limiting influences does not crease the surface. "
                     "Takes effect at the next bind")
+    compare: BoolProperty(
+        name="Compare", default=False, update=_compare_toggled,
+        description="Show a second skinning method at the same time, its difference as a heat "
+                    "map, and live figures")
+    compare_method: EnumProperty(name="With", items=METHOD_ITEMS, default='DQS',
+                                 description="The method to compare the current one with",
+                                 update=_method_changed)
+    compare_style: EnumProperty(name="Overlay", items=COMPARE_STYLE_ITEMS, default='WIRE',
+                                update=_compare_style_changed)
+    compare_color: FloatVectorProperty(
+        name="Color", subtype='COLOR', size=4, min=0.0, max=1.0, default=(1.0, 0.4, 0.05, 0.5),
+        description="Colour (and, for Translucent, opacity) of the second method",
+        update=_compare_style_changed)
+    compare_side_by_side: BoolProperty(
+        name="Side by Side", default=False, update=_compare_style_changed,
+        description="Move the second method aside by the offset instead of overlaying it")
+    compare_offset: FloatVectorProperty(
+        name="Offset", subtype='TRANSLATION', size=3, default=(1.0, 0.0, 0.0),
+        description="Where the side-by-side copy goes, in the mesh's local space",
+        update=_compare_style_changed)
+    compare_heat: EnumProperty(name="Heat Map", items=HEAT_ITEMS, default='DIFFERENCE',
+                               update=_method_changed)
+    compare_auto_range: BoolProperty(
+        name="Auto Range", default=True, update=_method_changed,
+        description="Scale the heat map to this frame's largest value")
+    compare_range: FloatProperty(
+        name="Range", default=0.01, min=1e-6, soft_max=1.0, precision=4,
+        description="The value shown as the hottest colour (Difference: a distance; Stress: "
+                    "a relative area change)", update=_method_changed)
+    compare_object: PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
     cor_key: StringProperty(options={'HIDDEN'},
                             description="Hash of the inputs of the cached COR centers")
     cor_fallbacks: IntProperty(options={'HIDDEN'})

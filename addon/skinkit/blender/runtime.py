@@ -14,7 +14,7 @@ import traceback
 import bpy
 import numpy as np
 
-from . import binding
+from . import binding, compare
 from . import shape_keys
 from .shape_keys import ShapeKeyRest
 from .source import BindError, DeformSource, dqs_scale_mode, rest_positions
@@ -57,6 +57,7 @@ class _Cache:
         self.failure = None
         self.source = None
         self.last_state = None
+        self.compare_state = None  # compare.State, made on the first compared frame
         self.needs_check = False  # check bones on every update until an error clears
         mesh = obj.data
         self.counts = binding.topology_counts(mesh)
@@ -217,13 +218,20 @@ def _deform(obj, cache, depsgraph, scene, structure):
     inputs = source.frame_inputs(depsgraph)
     pose, to_armature, shape_state = inputs
     mode = dqs_scale_mode(s)
-    state = (s.method, s.blend_group, mode, pose.tobytes(), to_armature.tobytes(),
+    comparing = s.compare and s.compare_object is not None
+    compared = ((s.compare_method, s.compare_heat, s.compare_auto_range, s.compare_range)
+                if comparing else None)
+    state = (s.method, s.blend_group, mode, compared, pose.tobytes(), to_armature.tobytes(),
              None if shape_state is None else (shape_state[0].tobytes(), shape_state[1]))
     attr = mesh.attributes.get(binding.ATTRIBUTE)
     if state == cache.last_state and attr is not None:
         return
     source.prepare(s.method, s.blend_group)
     source.deform(s.method, inputs, cache.out, dqs_scale=mode)
+    if comparing:
+        if cache.compare_state is None:
+            cache.compare_state = compare.State(obj)
+        compare.update(obj, cache.compare_state, source, inputs, cache.out, mode)
     binding.write_positions(mesh, cache.out)
     _rested.pop(obj.name, None)
     cache.last_state = state
