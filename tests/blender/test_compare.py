@@ -24,6 +24,14 @@ def world(obj):
     return co @ m[:3, :3].T + m[:3, 3]
 
 
+def second(obj):
+    """The second method's positions, as written for the companion."""
+    attr = obj.skinkit.compare_object.data.attributes["skinkit_position"]
+    co = np.empty(len(attr.data) * 3, dtype=np.float32)
+    attr.data.foreach_get("vector", co)
+    return co.reshape(-1, 3).astype(np.float64)
+
+
 def heat(obj):
     attr = obj.data.color_attributes[compare.HEAT_ATTRIBUTE]
     c = np.empty(len(attr.data) * 4, dtype=np.float32)
@@ -72,7 +80,7 @@ def test_second_method_heat_map_and_figures():
     assert np.allclose(heat(obj)[:, :3], heat(obj)[0, :3])  # one colour at rest: cold
 
     scene.frame_set(24)
-    a, b = harness.evaluated_positions(obj), harness.evaluated_positions(other)
+    a, b = harness.evaluated_positions(obj), second(obj)
     assert np.abs(a - truth["LBS"][24]).max() < 1e-5 * diag * 10
     assert np.abs(b - truth["DQS"][24]).max() < 1e-4 * diag
     d = np.linalg.norm(a - b, axis=1)
@@ -84,14 +92,14 @@ def test_second_method_heat_map_and_figures():
     assert fig.volume["LBS"] < -5 and abs(fig.volume["DQS"]) < 2  # the candy wrapper
     colors = heat(obj)
     hot, cold = int(np.argmax(d)), int(np.argmin(d))
-    assert colors[hot, 0] > 0.8 and colors[hot, 2] < 0.2, colors[hot]  # red
+    assert colors[hot, 0] > 0.5 and colors[hot, 1] < 0.1 and colors[hot, 2] < 0.1, colors[hot]  # red
     assert colors[cold, 2] > colors[cold, 0], colors[cold]  # blue
     assert abs(fig.heat_scale - d.max()) < 1e-5
 
     # A user range: the hottest colour at that distance.
     s.compare_auto_range = False
     s.compare_range = float(d.max() / 2)
-    assert (heat(obj)[d >= d.max() / 2, 0] > 0.8).all()
+    assert (heat(obj)[d >= d.max() / 2, 0] > 0.5).all()
 
     # Side by side: the copy moves by the offset, in the mesh's space.
     s.compare_side_by_side = True
@@ -141,7 +149,7 @@ def test_saved_with_compare_on_opens_with_and_without_the_addon():
     harness.bind(obj)
     obj.skinkit.compare = True
     bpy.context.scene.frame_set(20)
-    shown = harness.evaluated_positions(obj.skinkit.compare_object)
+    shown = second(obj)
     path = harness.temp_blend("compare")
     bpy.ops.wm.save_as_mainfile(filepath=path)
 
@@ -149,12 +157,10 @@ def test_saved_with_compare_on_opens_with_and_without_the_addon():
     bpy.ops.wm.open_mainfile(filepath=path)
     obj = bpy.data.objects["Forearm"]
     assert obj.skinkit.compare and companion_count() == 1
-    np.testing.assert_allclose(harness.evaluated_positions(obj.skinkit.compare_object), shown,
-                               atol=1e-6)
+    np.testing.assert_allclose(second(obj), shown, atol=1e-6)
     bpy.context.scene.frame_set(5)
     bpy.context.scene.frame_set(20)
-    np.testing.assert_allclose(harness.evaluated_positions(obj.skinkit.compare_object), shown,
-                               atol=1e-5)
+    np.testing.assert_allclose(second(obj), shown, atol=1e-5)
 
     inner = os.path.join(tempfile.mkdtemp(), "inner.py")
     with open(inner, "w") as f:
@@ -162,8 +168,8 @@ def test_saved_with_compare_on_opens_with_and_without_the_addon():
                 "assert 'skinkit' not in bpy.context.preferences.addons\n"
                 "other = next(o for o in bpy.data.objects if o.name.endswith('(SkinKit Compare)'))\n"
                 "bpy.context.scene.frame_set(7)\n"
-                "mesh = other.evaluated_get(bpy.context.evaluated_depsgraph_get()).data\n"
-                "print('COMPANION-VERTICES', len(mesh.vertices))\n")
+                "bpy.context.evaluated_depsgraph_get()\n"
+                "print('COMPANION-VERTICES', len(other.data.attributes['skinkit_position'].data))\n")
     result = subprocess.run(harness.blender_command(inner, blend=path), capture_output=True,
                             text=True, timeout=300)
     assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]

@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Everything of SkinKit that uses bpy."""
 
-from . import handlers, operators, panel, props
+from . import compare, handlers, operators, panel, props
 
-_MODULES = (props, operators, panel, handlers)
+_MODULES = (props, operators, panel, handlers, compare)
 
 
 def register():

@@ -3,9 +3,11 @@
 
 When Object.skinkit.compare is on, every frame the bound mesh is also
 deformed with compare_method and
-- a companion object (its own copy of the mesh, parented to the bound object,
-  drawn as a wireframe or translucent overlay in the chosen colour, or moved
-  aside by an offset) shows that second result;
+- the viewport draws that second result over the mesh as a wireframe or a
+  translucent surface in the chosen colour (a draw handler: only in a window);
+- a companion object (its own copy of the mesh, parented to the bound object)
+  holds the second result too; it is shown, moved aside by an offset, for
+  Side by Side, and hidden otherwise;
 - a colour attribute on the bound mesh, HEAT_ATTRIBUTE, holds a heat map:
   |A - B| per vertex (Difference) or the change of the area around each
   vertex against rest for the current method (Stress), scaled by a user range
@@ -96,6 +98,7 @@ def disable(obj):
         if mesh is not None and mesh.users == 0:
             bpy.data.meshes.remove(mesh)
     obj.skinkit.compare_object = None
+    _overlays.pop(obj.name, None)
     material = bpy.data.materials.get(MATERIAL)
     if material is not None and material.users == 0:
         bpy.data.materials.remove(material)
@@ -122,22 +125,25 @@ def _heat_attribute(mesh):
 
 
 def _style(obj):
-    """Applies the overlay settings to the companion."""
+    """Applies the settings to the companion: shown aside for Side by Side,
+    hidden (the draw handler overlays it) otherwise."""
     s = obj.skinkit
     other = companion(obj)
     if other is None:
         return
-    other.location = tuple(s.compare_offset) if s.compare_side_by_side else (0.0, 0.0, 0.0)
-    other.hide_viewport = False
-    other.show_in_front = s.compare_style == 'WIRE' and not s.compare_side_by_side
-    other.display_type = 'WIRE' if s.compare_style == 'WIRE' else 'SOLID'
-    other.show_wire = s.compare_style == 'WIRE'
+    side = s.compare_side_by_side
+    other.location = tuple(s.compare_offset) if side else (0.0, 0.0, 0.0)
+    other.display_type = 'SOLID'
     other.color = tuple(s.compare_color)
     material = bpy.data.materials.get(MATERIAL) or bpy.data.materials.new(MATERIAL)
-    material.diffuse_color = tuple(s.compare_color)  # Solid mode uses its alpha
+    material.diffuse_color = tuple(s.compare_color)
     if other.data.materials:
         other.data.materials.clear()
     other.data.materials.append(material)
+    try:
+        other.hide_set(not side)
+    except RuntimeError:  # not in the current view layer
+        pass
 
 
 def style_changed(obj):
@@ -153,6 +159,9 @@ class State:
         mesh = obj.data
         self.rest = _rest(obj).astype(np.float64)
         self.triangles = _triangles(mesh)
+        self.edges = np.empty(len(mesh.edges) * 2, dtype=np.int32)
+        mesh.edges.foreach_get("vertices", self.edges)
+        self.edges = self.edges.reshape(-1, 2)
         self.closed = measure.is_closed(self.triangles) if len(self.triangles) else False
         self.rest_volume = measure.volume(self.rest, self.triangles) if self.closed else None
         self.rest_area = _vertex_areas(self.rest, self.triangles, len(self.rest))
@@ -181,20 +190,22 @@ def _vertex_areas(positions, tris, count):
 
 
 def heat_colors(values, scale, diverging, out):
-    """Colours (V,4) for values scaled by scale: Difference maps 0..scale
-    from dark blue through green and yellow to red; Stress (diverging) maps
-    -scale..scale from blue through white to red."""
+    """Colours (V,4), scene linear, for values scaled by scale: Difference
+    maps 0..scale from dark blue through green and yellow to red; Stress
+    (diverging) maps -scale..scale from blue through grey to red."""
     t = values / scale if scale > 0 else np.zeros_like(values)
     if diverging:
         t = np.clip(t, -1.0, 1.0)
         pos, neg = np.maximum(t, 0.0), np.maximum(-t, 0.0)
-        out[:, 0] = 1.0 - neg
-        out[:, 1] = 1.0 - pos - neg
-        out[:, 2] = 1.0 - pos
+        out[:, 0] = 0.5 * (1.0 - neg)
+        out[:, 1] = 0.5 * (1.0 - pos - neg)
+        out[:, 2] = 0.5 * (1.0 - pos)
     else:
         t = np.clip(t, 0.0, 1.0)
-        stops = np.array([[0.05, 0.05, 0.35], [0.0, 0.45, 0.9], [0.1, 0.8, 0.3],
-                          [0.95, 0.85, 0.1], [0.9, 0.1, 0.05]])
+        # Linear values kept moderate: the viewport's view transform (Filmic,
+        # AgX) desaturates bright colours towards white.
+        stops = np.array([[0.0, 0.005, 0.1], [0.0, 0.08, 0.5], [0.02, 0.35, 0.03],
+                          [0.6, 0.45, 0.0], [0.6, 0.01, 0.0]])
         x = t * (len(stops) - 1)
         i = np.minimum(x.astype(np.int64), len(stops) - 2)
         f = (x - i)[:, None]
@@ -214,6 +225,7 @@ def update(obj, state, source, inputs, positions, mode):
     source.deform(method_b, inputs, state.out, dqs_scale=mode)
     if other is not None and len(other.data.vertices) == len(state.out):
         binding.write_positions(other.data, state.out)
+    _overlay(obj, state)
     a = positions.astype(np.float64)
     b = state.out.astype(np.float64)
     fig = figures.setdefault(obj.name, Figures())
@@ -260,3 +272,75 @@ def select_most_affected(obj, fraction):
     obj.data.vertices.foreach_set("select", selected)
     obj.data.update()
     return int(selected.sum())
+
+
+# --- the viewport overlay ---------------------------------------------------------
+
+_overlays = {}  # object name -> (batch, shader, style)
+_handler = None
+
+
+def _overlay(obj, state):
+    """Rebuilds obj's overlay batch from this frame's second result."""
+    if bpy.app.background:
+        return
+    s = obj.skinkit
+    if s.compare_side_by_side or s.compare_style == 'NONE':
+        _overlays.pop(obj.name, None)
+        return
+    try:
+        import gpu
+        from gpu_extras.batch import batch_for_shader
+    except ImportError:  # pragma: no cover (a build without the GPU module)
+        return
+    shader = compat.uniform_color_shader(gpu)
+    if s.compare_style == 'WIRE':
+        batch = batch_for_shader(shader, 'LINES', {"pos": state.out}, indices=state.edges)
+    else:
+        batch = batch_for_shader(shader, 'TRIS', {"pos": state.out}, indices=state.triangles)
+    _overlays[obj.name] = (batch, shader, s.compare_style)
+    for window in bpy.context.window_manager.windows if bpy.context.window_manager else ():
+        for area in window.screen.areas:
+            if area.type == 'VIEW_3D':
+                area.tag_redraw()
+
+
+def _draw():
+    import gpu
+    for name, (batch, shader, style) in list(_overlays.items()):
+        obj = bpy.data.objects.get(name)
+        if obj is None or obj.type != 'MESH' or not obj.skinkit.compare or \
+                obj.skinkit.compare_side_by_side or not obj.visible_get():
+            continue
+        color = tuple(obj.skinkit.compare_color)
+        gpu.state.blend_set('ALPHA')
+        if style == 'WIRE':
+            gpu.state.depth_test_set('NONE')  # in front, like X-ray
+            gpu.state.line_width_set(1.5)
+        else:
+            gpu.state.depth_test_set('LESS_EQUAL')
+            gpu.state.depth_mask_set(False)
+        gpu.matrix.push()
+        gpu.matrix.multiply_matrix(obj.matrix_world)
+        shader.bind()
+        shader.uniform_float("color", color)
+        batch.draw(shader)
+        gpu.matrix.pop()
+        gpu.state.depth_mask_set(True)
+        gpu.state.depth_test_set('NONE')
+        gpu.state.line_width_set(1.0)
+        gpu.state.blend_set('NONE')
+
+
+def register():
+    global _handler
+    if _handler is None and not bpy.app.background:
+        _handler = bpy.types.SpaceView3D.draw_handler_add(_draw, (), 'WINDOW', 'POST_VIEW')
+
+
+def unregister():
+    global _handler
+    if _handler is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(_handler, 'WINDOW')
+        _handler = None
+    _overlays.clear()

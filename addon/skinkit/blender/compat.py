@@ -122,7 +122,8 @@ def set_active_color(mesh, attr):
 
 def show_attribute_colors(screen):
     """Every 3D view of screen in Solid mode, coloured by the active colour
-    attribute ('VERTEX' is the enum of Attribute colour in 3.x and 4.x)."""
+    attribute ('VERTEX' is the enum of Attribute colour in 3.x and 4.x), with
+    wireframes in object colour. Returns how many views."""
     count = 0
     for area in screen.areas:
         if area.type != 'VIEW_3D':
@@ -131,5 +132,17 @@ def show_attribute_colors(screen):
             if space.type == 'VIEW_3D':
                 space.shading.type = 'SOLID'
                 space.shading.color_type = 'VERTEX'
+                # Wireframes in their object's colour; no specular highlights,
+                # which wash the heat colours out to white.
+                space.shading.wireframe_color_type = 'OBJECT'
+                space.shading.show_specular_highlight = False
                 count += 1
     return count
+
+
+def uniform_color_shader(gpu):
+    """The built-in flat-colour shader (renamed from 3D_UNIFORM_COLOR in 3.4+)."""
+    try:
+        return gpu.shader.from_builtin('UNIFORM_COLOR')
+    except (ValueError, TypeError):  # pragma: no cover (older names)
+        return gpu.shader.from_builtin('3D_UNIFORM_COLOR')

@@ -48,9 +48,10 @@ def _compare_style_changed(self, context):
 
 
 COMPARE_STYLE_ITEMS = [
+    ('NONE', "No Overlay", "Only the heat map and the figures (and the side-by-side copy)"),
     ('WIRE', "Wireframe", "The second method drawn as a wireframe in front of the mesh"),
     ('TRANSLUCENT', "Translucent", "The second method drawn as a translucent surface in the "
-                    "chosen colour (Solid mode, Material colour)"),
+                    "chosen colour and opacity"),
 ]
 
 HEAT_ITEMS = [

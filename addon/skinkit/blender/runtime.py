@@ -219,7 +219,8 @@ def _deform(obj, cache, depsgraph, scene, structure):
     pose, to_armature, shape_state = inputs
     mode = dqs_scale_mode(s)
     comparing = s.compare and s.compare_object is not None
-    compared = ((s.compare_method, s.compare_heat, s.compare_auto_range, s.compare_range)
+    compared = ((s.compare_method, s.compare_heat, s.compare_auto_range, s.compare_range,
+                 s.compare_style, s.compare_side_by_side)
                 if comparing else None)
     state = (s.method, s.blend_group, mode, compared, pose.tobytes(), to_armature.tobytes(),
              None if shape_state is None else (shape_state[0].tobytes(), shape_state[1]))
