@@ -96,6 +96,16 @@ def test_second_method_heat_map_and_figures():
     assert colors[cold, 2] > colors[cold, 0], colors[cold]  # blue
     assert abs(fig.heat_scale - d.max()) < 1e-5
 
+    # Posing a bone (no frame change) updates the comparison too.
+    wrist = bpy.data.objects["Armature"].pose.bones["Wrist"]
+    saved = tuple(wrist.rotation_quaternion)
+    wrist.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    assert compare.figures[obj.name].max_distance < 1e-5 * diag
+    wrist.rotation_quaternion = saved
+    bpy.context.view_layer.update()
+    assert abs(compare.figures[obj.name].max_distance - d.max()) < 1e-5
+
     # A user range: the hottest colour at that distance.
     s.compare_auto_range = False
     s.compare_range = float(d.max() / 2)
