@@ -161,4 +161,7 @@ SKINKIT_API int32_t skinkit_skinning_matrices(int32_t num_bones, const double* p
 }
 #endif
 
+/* Analytic IK: its own header, same rules. */
+#include "skinkit_ik.h"
+
 #endif /* SKINKIT_C_H */

@@ -98,6 +98,16 @@ def lib():
     return _lib
 
 
+def declare(name, restype, argtypes):
+    """Adds the signature of one more entry point (for modules that own a
+    part of the ABI, e.g. core/ik.py); checked when the library loads."""
+    _SIGNATURES[name] = (restype, argtypes)
+    if _lib is not None:
+        fn = getattr(_lib, name)
+        fn.restype = restype
+        fn.argtypes = argtypes
+
+
 def check(status):
     """Raises for a non-zero status, with the library's message."""
     if status == OK:
