@@ -16,6 +16,7 @@ set(SKINKIT_BLENDER "blender" CACHE STRING "Blender executable the Blender tests
 set(SKINKIT_PYTHON "/usr/bin/python3" CACHE STRING "Python (with numpy, pytest) for the plain-Python tests")
 
 find_package(glm REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 # --- C++ core (static, private) -------------------------------------------
 add_library(skinkit_core STATIC
@@ -27,9 +28,11 @@ add_library(skinkit_core STATIC
   cpp/src/skinning_avx512.cpp
   cpp/src/parallel.cpp
   cpp/src/cor.cpp
+  cpp/src/ik.cpp
+  cpp/src/auto_weights.cpp
   cpp/src/bound_skin.cpp)
 target_include_directories(skinkit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
-target_link_libraries(skinkit_core PUBLIC glm::glm)
+target_link_libraries(skinkit_core PUBLIC glm::glm PRIVATE Eigen3::Eigen)
 target_compile_options(skinkit_core PRIVATE -Wall -Wextra -Wno-psabi -fvisibility=hidden)
 # Portable x86-64 baseline: no -march=native in what we ship. The skinning
 # loops are also built for AVX2+FMA and AVX-512 and chosen at run time
@@ -40,7 +43,8 @@ find_package(Threads REQUIRED)
 target_link_libraries(skinkit_core PUBLIC Threads::Threads)
 
 # --- C ABI (the shared library the add-on loads) ---------------------------
-add_library(skinkit SHARED cpp/capi/skinkit_c.cpp)
+add_library(skinkit SHARED cpp/capi/skinkit_c.cpp
+  cpp/capi/skinkit_ik.cpp)
 target_include_directories(skinkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/capi)
 target_link_libraries(skinkit PRIVATE skinkit_core)
 target_compile_options(skinkit PRIVATE -Wall -Wextra -fvisibility=hidden)

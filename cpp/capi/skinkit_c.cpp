@@ -10,6 +10,7 @@
 
 #include <glm/matrix.hpp>
 
+#include "skinkit/auto_weights.hpp"
 #include "skinkit/bound_skin.hpp"
 #include "skinkit/cor.hpp"
 #include "skinkit/error.hpp"
@@ -181,6 +182,36 @@ int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bone
   });
 }
 
+int32_t skinkit_auto_weights(int32_t num_vertices, const float* positions, int32_t num_triangles,
+                             const int32_t* triangles, int32_t num_bones, const float* bone_heads,
+                             const float* bone_tails, int32_t max_influences, int32_t smoothing,
+                             uint32_t flags, int32_t* out_bones, float* out_weights,
+                             int32_t* out_report) {
+  return guarded([&] {
+    require((flags & ~static_cast<uint32_t>(SKINKIT_AUTO_WEIGHTS_NO_VISIBILITY)) == 0,
+            "flags: unknown bits");
+    skinkit::AutoWeightsDesc d;
+    d.num_vertices = num_vertices;
+    d.positions = positions;
+    d.num_triangles = num_triangles;
+    d.triangles = triangles;
+    d.num_bones = num_bones;
+    d.bone_heads = bone_heads;
+    d.bone_tails = bone_tails;
+    d.max_influences = max_influences;
+    d.smoothing = smoothing;
+    d.visibility = (flags & SKINKIT_AUTO_WEIGHTS_NO_VISIBILITY) == 0;
+    d.threads = g_threads.load();
+    const skinkit::AutoWeightsReport r = skinkit::compute_auto_weights(d, out_bones, out_weights);
+    if (out_report) {
+      const int32_t values[7] = {r.welded_vertices,  r.dropped_triangles, r.components,
+                                 r.hidden_components, r.copied_vertices,  r.unseen_vertices,
+                                 r.visibility_ignored};
+      std::copy(values, values + 7, out_report);
+    }
+  });
+}
+
 int32_t skinkit_configure(int32_t threads, int32_t isa) {
   return guarded([&] {
     require(isa >= -1 && isa <= static_cast<int32_t>(skinkit::Isa::kAvx512),
@@ -237,3 +268,9 @@ int32_t skinkit_skinning_matrices(int32_t num_bones, const double* pose_model,
 }
 
 }  // extern "C"
+
+// For the other C ABI files (capi_internal.hpp): one thread-local message.
+int32_t skinkit_capi_fail(int32_t status, const char* message) noexcept {
+  return fail(status, message);
+}
+void skinkit_capi_clear() noexcept { g_last_error.clear(); }

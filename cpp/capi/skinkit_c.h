@@ -140,6 +140,21 @@ SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int3
                                         float* out_positions, float* out_normals,
                                         const float* rest_tangents, float* out_tangents);
 
+/* Automatic weights by robust heat diffusion (see cpp/include/skinkit/auto_weights.hpp).
+ * positions: #V by 3 float, triangles: #T by 3 int32, bone_heads / bone_tails:
+ * #B by 3 float, all in one space (the mesh's object space). flags: bit 0 =
+ * ignore visibility. out_bones / out_weights: #V by max_influences, heaviest
+ * first, weights summing to one. out_report: NULL or 7 int32: welded vertices,
+ * dropped triangles, components, hidden components, copied vertices, unseen
+ * vertices, visibility ignored (0/1). */
+#define SKINKIT_AUTO_WEIGHTS_NO_VISIBILITY 1u
+SKINKIT_API int32_t skinkit_auto_weights(int32_t num_vertices, const float* positions,
+                                         int32_t num_triangles, const int32_t* triangles,
+                                         int32_t num_bones, const float* bone_heads,
+                                         const float* bone_tails, int32_t max_influences,
+                                         int32_t smoothing, uint32_t flags, int32_t* out_bones,
+                                         float* out_weights, int32_t* out_report);
+
 /* Threads for deform (<= 0: all cores, or the SKINKIT_THREADS environment
  * variable) and instruction set (-1: the best this CPU has; 0 scalar
  * baseline, 1 AVX2, 2 AVX-512; refused if the CPU lacks it). Process-wide. */

@@ -146,3 +146,19 @@ def uniform_color_shader(gpu):
         return gpu.shader.from_builtin('UNIFORM_COLOR')
     except (ValueError, TypeError):  # pragma: no cover (older names)
         return gpu.shader.from_builtin('3D_UNIFORM_COLOR')
+
+
+def bone_selected(arm, bone):
+    """Whether a bone of armature object arm is selected (Bone.select up to
+    4.x; the pose bone's select from 5.0)."""
+    if hasattr(bone, "select"):
+        return bone.select
+    pose_bone = arm.pose.bones.get(bone.name) if arm.pose else None
+    return bool(pose_bone is not None and pose_bone.select)
+
+
+def select_bone(arm, bone, state):
+    if hasattr(bone, "select"):
+        bone.select = state
+    else:
+        arm.pose.bones[bone.name].select = state

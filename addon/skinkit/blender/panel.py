@@ -28,7 +28,9 @@ class SKINKIT_PT_skinning(bpy.types.Panel):
             row = col.row()
             row.active = s.max_influences > 0
             row.prop(s, "smooth_pruning")
-            layout.operator("skinkit.bind", icon='ARMATURE_DATA')
+            row = layout.row(align=True)
+            row.operator("skinkit.bind", icon='ARMATURE_DATA')
+            row.operator("skinkit.auto_weights", icon='MOD_VERTEX_WEIGHT')
             return
         layout.column(align=True).prop(s, "method", expand=True)
         if s.method == 'BLEND':
@@ -58,6 +60,7 @@ class SKINKIT_PT_skinning(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("skinkit.rebind", icon='FILE_REFRESH')
         row.operator("skinkit.unbind", icon='X')
+        layout.operator("skinkit.auto_weights", icon='MOD_VERTEX_WEIGHT')
 
 
 class SKINKIT_PT_compare(bpy.types.Panel):

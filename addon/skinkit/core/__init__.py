@@ -15,9 +15,11 @@ import numpy as np
 from .. import native
 from .arrays import as_int32, as_matrices
 from .skin import DQS_SCALE_MODES, METHODS, Skin
+from .auto_weights import auto_weights
 
 __all__ = ["Skin", "METHODS", "DQS_SCALE_MODES", "deform", "lbs", "dqs", "blend", "cor",
-           "cor_centers", "local_to_model", "skinning_matrices", "configure", "runtime_info"]
+           "cor_centers", "auto_weights", "local_to_model", "skinning_matrices", "configure",
+           "runtime_info"]
 
 
 def deform(method, rest_positions, skinning_matrices, bone_indices, bone_weights,

@@ -1,0 +1,210 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""skinkit.auto_weights: robust automatic weights written as ordinary vertex
+groups, for the deform bones of the mesh's armature (from its Armature
+modifier, its armature parent, or a selected armature, as Ctrl+P > With
+Automatic Weights finds it)."""
+
+import re
+import time
+
+import bpy
+import numpy as np
+
+from .. import core
+from .source import BindError
+
+# Units the weights are written in: exact in float32, and each vertex's
+# weights sum to exactly one (largest-remainder rounding), while Blender's
+# vertex-group API takes one weight per call, so fewer distinct values means
+# fewer calls.
+_QUANTUM = 1 << 14
+
+
+def find_armature(obj, context):
+    """The armature to weight obj for, or raises BindError."""
+    for mod in obj.modifiers:
+        if mod.type == 'ARMATURE' and mod.object is not None:
+            return mod.object
+    if obj.parent is not None and obj.parent.type == 'ARMATURE':
+        return obj.parent
+    selected = [o for o in getattr(context, "selected_objects", []) if o.type == 'ARMATURE']
+    if len(selected) == 1:
+        return selected[0]
+    raise BindError("No armature for '%s': give it an Armature modifier or an armature parent, "
+                    "or select one armature with it" % obj.name)
+
+
+def bone_segments(obj, arm, only_selected=False):
+    """(names, heads (B,3), tails (B,3)) of the deform bones in obj's space."""
+    # In float64, and exactly the identity when the armature and the mesh
+    # share their transform (the usual rig): a rounded product would perturb
+    # the bones and could flip grazing visibility rays, making the weights
+    # depend on the object scale.
+    m_obj = np.array(obj.matrix_world, dtype=np.float64)
+    m_arm = np.array(arm.matrix_world, dtype=np.float64)
+    to_mesh = np.eye(4) if np.array_equal(m_obj, m_arm) else np.linalg.pinv(m_obj) @ m_arm
+    names, heads, tails = [], [], []
+    from . import compat
+    for bone in arm.data.bones:
+        if not bone.use_deform or (only_selected and not compat.bone_selected(arm, bone)):
+            continue
+        names.append(bone.name)
+        heads.append(tuple(bone.head_local))
+        tails.append(tuple(bone.tail_local))
+    if not names:
+        raise BindError("Armature '%s' has no %sdeform bones" % (
+            arm.name, "selected " if only_selected else ""))
+    h = np.array(heads, dtype=np.float64) @ to_mesh[:3, :3].T + to_mesh[:3, 3]
+    t = np.array(tails, dtype=np.float64) @ to_mesh[:3, :3].T + to_mesh[:3, 3]
+    return names, h, t
+
+
+def mirror_name(name):
+    """The bone name on the other side (.L/.R, _L/_R, Left/Right), or name."""
+    for a, b in ((r"([._ -])L$", r"\1R"), (r"([._ -])R$", r"\1L"), (r"([._ -])l$", r"\1r"),
+                 (r"([._ -])r$", r"\1l"), (r"Left", "Right"), (r"Right", "Left")):
+        if re.search(a, name):
+            return re.sub(a, b, name, count=1)
+    return name
+
+
+def _mirror(dense, positions, names, diag):
+    """X-mirror: each vertex averages its weights with its mirror vertex's
+    (bones swapped left/right). Vertices without a mirror keep theirs."""
+    key = np.round(positions / (1e-4 * diag)).astype(np.int64)
+    lookup = {tuple(k): i for i, k in enumerate(key)}
+    flipped = key.copy()
+    flipped[:, 0] = -flipped[:, 0]
+    partner = np.array([lookup.get(tuple(k), -1) for k in flipped])
+    column = {n: i for i, n in enumerate(names)}
+    swap = np.array([column.get(mirror_name(n), i) for i, n in enumerate(names)])
+    has = partner >= 0
+    out = dense.copy()
+    out[has] = 0.5 * (dense[has] + dense[partner[has]][:, swap])
+    return out, int(has.sum())
+
+
+def _top_k(dense, k):
+    order = np.argsort(-dense, axis=1, kind="stable")[:, :k]
+    w = np.take_along_axis(dense, order, 1)
+    w /= np.maximum(w.sum(1, keepdims=True), 1e-30)
+    return order.astype(np.int32), w.astype(np.float32)
+
+
+def quantize(weights):
+    """(V,K) weights summing to one -> integer units of 1/_QUANTUM summing
+    exactly to _QUANTUM per vertex (largest remainder)."""
+    scaled = weights.astype(np.float64) * _QUANTUM
+    units = np.floor(scaled).astype(np.int64)
+    missing = _QUANTUM - units.sum(1)
+    remainder = scaled - units
+    order = np.argsort(-remainder, axis=1, kind="stable")
+    for j in range(weights.shape[1]):
+        add = missing > j
+        rows = np.flatnonzero(add)
+        units[rows, order[rows, j]] += 1
+    return units
+
+
+def write_groups(obj, names, indices, weights, keep_locked=True):
+    """Replaces the vertex groups of `names` with the weights; locked groups
+    stay as they are when keep_locked. Returns the names skipped."""
+    units = quantize(weights)
+    skipped = []
+    count = len(obj.data.vertices)
+    everyone = list(range(count))
+    for b, name in enumerate(names):
+        group = obj.vertex_groups.get(name)
+        if group is not None and group.lock_weight and keep_locked:
+            skipped.append(name)
+            continue
+        if group is None:
+            group = obj.vertex_groups.new(name=name)
+        else:
+            group.remove(everyone)
+        mask = indices == b
+        rows, slots = np.nonzero(mask & (units > 0))
+        values = units[rows, slots]
+        order = np.argsort(values, kind="stable")
+        rows, values = rows[order], values[order]
+        if len(values) == 0:
+            continue
+        cuts = np.flatnonzero(np.diff(values)) + 1
+        for chunk_rows, value in zip(np.split(rows, cuts), values[np.r_[0, cuts]]):
+            group.add(chunk_rows.tolist(), float(value) / _QUANTUM, 'REPLACE')
+    return skipped
+
+
+def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_locked=True,
+        mirror_x=False):
+    """Computes and writes the weights; returns a report dict."""
+    if obj.type != 'MESH':
+        raise BindError("'%s' is not a mesh" % obj.name)
+    mesh = obj.data
+    if len(mesh.vertices) == 0:
+        raise BindError("'%s' has no vertices" % obj.name)
+    if obj.library is not None or getattr(mesh, "library", None) is not None:
+        raise BindError("'%s' is linked from a library: make it local first" % obj.name)
+    arm = find_armature(obj, context)
+    names, heads, tails = bone_segments(obj, arm, only_selected)
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    positions = co.reshape(-1, 3)
+    mesh.calc_loop_triangles()
+    tris = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("vertices", tris)
+    lengths = np.linalg.norm(tails - heads, axis=1)
+    if np.any(lengths <= 0):
+        raise BindError("Bone '%s' has zero length" % names[int(np.argmin(lengths))])
+    start = time.perf_counter()
+    wm = getattr(context, "window_manager", None)
+    if wm is not None and wm.windows:
+        wm.progress_begin(0, 1)
+    try:
+        k = max(1, min(int(max_influences), len(names)))
+        indices, weights, report = core.auto_weights(positions, tris.reshape(-1, 3), heads, tails,
+                                                     max_influences=k, smoothing=smoothing)
+    except ValueError as e:
+        raise BindError("Automatic weights for '%s' failed: %s" % (obj.name, e)) from None
+    finally:
+        if wm is not None and wm.windows:
+            wm.progress_end()
+    mirrored = 0
+    if mirror_x:
+        dense = np.zeros((len(positions), len(names)))
+        np.put_along_axis(dense, indices, weights, 1)
+        diag = float(np.linalg.norm(positions.max(0) - positions.min(0))) or 1.0
+        dense, mirrored = _mirror(dense, positions.astype(np.float64), names, diag)
+        indices, weights = _top_k(dense, k)
+    skipped = write_groups(obj, names, indices, weights, keep_locked)
+    if not any(m.type == 'ARMATURE' and m.object == arm for m in obj.modifiers):
+        mod = obj.modifiers.new("Armature", 'ARMATURE')
+        mod.object = arm
+    report.update(seconds=time.perf_counter() - start, bones=len(names), vertices=len(positions),
+                  skipped_locked=skipped, mirrored=mirrored, armature=arm.name)
+    if obj.skinkit.bound:  # the live deformer reads the new weights
+        from . import runtime
+        runtime.forget(obj)
+        runtime.request_update(obj)
+    return report
+
+
+def describe(obj, report):
+    parts = ["Weighted %d vertices of '%s' with %d bones of '%s' in %.2f s"
+             % (report["vertices"], obj.name, report["bones"], report["armature"],
+                report["seconds"])]
+    if report["welded_vertices"]:
+        parts.append("%d duplicate vertices welded" % report["welded_vertices"])
+    if report["dropped_triangles"]:
+        parts.append("%d degenerate triangles skipped" % report["dropped_triangles"])
+    if report["hidden_components"]:
+        parts.append("%d pieces that no bone reaches (%d vertices) took the weights of the "
+                     "surface around them" % (report["hidden_components"],
+                                              report["copied_vertices"]))
+    if report["visibility_ignored"]:
+        parts.append("no vertex sees a bone, so visibility was ignored")
+    if report["skipped_locked"]:
+        parts.append("locked groups kept: %s" % ", ".join(report["skipped_locked"]))
+    if report["mirrored"]:
+        parts.append("%d vertices mirrored" % report["mirrored"])
+    return "; ".join(parts)

@@ -1,0 +1,63 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Automatic skinning weights by heat diffusion (Baran & Popovic, "Automatic
+// Rigging and Animation of 3D Characters", SIGGRAPH 2007), made robust for
+// the meshes artists have:
+//
+//  - vertices closer than a tolerance relative to the mesh size are welded
+//    first (unmerged duplicates, "every face its own island"), degenerate and
+//    zero-area triangles are dropped, so no Laplacian row is empty;
+//  - the Laplacian is the cotangent one with negative weights clamped to
+//    zero plus a small graph term, so it stays a connected M-matrix on
+//    non-manifold, inner-face and obtuse meshes (weights then obey the
+//    maximum principle: each in [0, 1]);
+//  - per vertex, the heat of the nearest bone that it can see (a ray to the
+//    bone's closest point that crosses no other triangle): H = 1/d^2, the
+//    system (C + M H) w_b = M H p_b, symmetric positive definite, factored
+//    once and solved for every bone in parallel;
+//  - a connected piece of the mesh that sees no bone (an eye in its socket,
+//    teeth, an inner layer) takes the weights of the nearest weighted surface;
+//    if no vertex sees any bone, visibility is ignored;
+//  - all tolerances are relative to the mesh's bounding-box diagonal, so the
+//    result does not depend on scene scale.
+//
+// Every vertex ends with weights summing to one on at most max_influences
+// bones.
+#pragma once
+
+#include <cstdint>
+
+namespace skinkit {
+
+struct AutoWeightsDesc {
+  int32_t num_vertices = 0;
+  const float* positions = nullptr;   // #V by 3, rest, mesh object space
+  int32_t num_triangles = 0;
+  const int32_t* triangles = nullptr; // #T by 3 vertex indices in [0, #V)
+  int32_t num_bones = 0;
+  const float* bone_heads = nullptr;  // #B by 3, same space as positions
+  const float* bone_tails = nullptr;  // #B by 3
+  int32_t max_influences = 4;         // K >= 1
+  int32_t smoothing = 0;              // Laplacian smoothing passes of the weights
+  bool visibility = true;             // false: every bone counts as visible
+  int32_t threads = 0;                // <= 0: default_thread_count()
+};
+
+struct AutoWeightsReport {
+  int32_t welded_vertices = 0;      // vertices merged into another
+  int32_t dropped_triangles = 0;    // degenerate or zero-area
+  int32_t components = 0;           // connected pieces (after welding)
+  int32_t hidden_components = 0;    // pieces that see no bone
+  int32_t copied_vertices = 0;      // weights taken from the nearest weighted surface
+  int32_t unseen_vertices = 0;      // vertices that see no bone (weighted by diffusion)
+  int32_t visibility_ignored = 0;   // 1 if no vertex saw any bone
+};
+
+// Writes #V by K bone indices and weights (heaviest first; unused slots have
+// weight 0 and repeat the heaviest bone). Throws InvalidArgument, naming the
+// argument, on null pointers, bad counts, indices out of range, non-finite
+// coordinates, zero-length bones (head == tail) or an empty mesh with bones
+// missing.
+AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& desc, int32_t* out_bones,
+                                       float* out_weights);
+
+}  // namespace skinkit

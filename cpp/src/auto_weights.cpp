@@ -1,0 +1,575 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "skinkit/auto_weights.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include "skinkit/error.hpp"
+#include "skinkit/parallel.hpp"
+
+namespace skinkit {
+namespace {
+
+using Vec3 = std::array<double, 3>;
+
+inline Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+inline Vec3 scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+inline double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
+
+// Closest point to p on the segment a-b.
+Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = sub(b, a);
+  const double len2 = dot(ab, ab);
+  double t = len2 > 0 ? dot(sub(p, a), ab) / len2 : 0.0;
+  t = std::min(1.0, std::max(0.0, t));
+  return add(a, scale(ab, t));
+}
+
+// Hash grid over points, for welding and nearest-point queries.
+struct Grid {
+  double cell;
+  std::unordered_map<int64_t, std::vector<int32_t>> cells;
+  static int64_t key(int64_t x, int64_t y, int64_t z) {
+    return (x * 73856093LL) ^ (y * 19349663LL) ^ (z * 83492791LL);
+  }
+  std::array<int64_t, 3> coord(const Vec3& p) const {
+    return {static_cast<int64_t>(std::floor(p[0] / cell)),
+            static_cast<int64_t>(std::floor(p[1] / cell)),
+            static_cast<int64_t>(std::floor(p[2] / cell))};
+  }
+  void insert(const Vec3& p, int32_t i) {
+    const auto c = coord(p);
+    cells[key(c[0], c[1], c[2])].push_back(i);
+  }
+};
+
+// A bounding volume hierarchy over triangles for segment queries.
+struct Bvh {
+  struct Node {
+    Vec3 lo, hi;
+    int32_t left = -1, right = -1, first = 0, count = 0;
+  };
+  std::vector<Node> nodes;
+  std::vector<int32_t> order;
+  const std::vector<Vec3>* p = nullptr;
+  const std::vector<std::array<int32_t, 3>>* tris = nullptr;
+
+  void build(const std::vector<Vec3>& positions, const std::vector<std::array<int32_t, 3>>& t) {
+    p = &positions;
+    tris = &t;
+    order.resize(t.size());
+    std::iota(order.begin(), order.end(), 0);
+    nodes.clear();
+    nodes.reserve(2 * t.size() + 1);
+    if (!t.empty()) build_node(0, static_cast<int32_t>(t.size()));
+  }
+
+  Vec3 centroid(int32_t ti) const {
+    const auto& tr = (*tris)[ti];
+    return scale(add(add((*p)[tr[0]], (*p)[tr[1]]), (*p)[tr[2]]), 1.0 / 3.0);
+  }
+
+  int32_t build_node(int32_t first, int32_t count) {
+    Node n;
+    n.lo = {1e300, 1e300, 1e300};
+    n.hi = {-1e300, -1e300, -1e300};
+    for (int32_t i = first; i < first + count; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const Vec3& v = (*p)[(*tris)[order[i]][k]];
+        for (int c = 0; c < 3; ++c) {
+          n.lo[c] = std::min(n.lo[c], v[c]);
+          n.hi[c] = std::max(n.hi[c], v[c]);
+        }
+      }
+    const int32_t index = static_cast<int32_t>(nodes.size());
+    nodes.push_back(n);
+    if (count <= 4) {
+      nodes[index].first = first;
+      nodes[index].count = count;
+      return index;
+    }
+    int axis = 0;
+    const Vec3 ext = sub(n.hi, n.lo);
+    if (ext[1] > ext[axis]) axis = 1;
+    if (ext[2] > ext[axis]) axis = 2;
+    const int32_t mid = first + count / 2;
+    std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
+                     [&](int32_t a, int32_t b) { return centroid(a)[axis] < centroid(b)[axis]; });
+    const int32_t l = build_node(first, mid - first);
+    const int32_t r = build_node(mid, first + count - mid);
+    nodes[index].left = l;
+    nodes[index].right = r;
+    return index;
+  }
+
+  static bool segment_box(const Vec3& o, const Vec3& d, const Vec3& lo, const Vec3& hi) {
+    double t0 = 0.0, t1 = 1.0;
+    for (int c = 0; c < 3; ++c) {
+      if (std::abs(d[c]) < 1e-300) {
+        if (o[c] < lo[c] || o[c] > hi[c]) return false;
+        continue;
+      }
+      double a = (lo[c] - o[c]) / d[c], b = (hi[c] - o[c]) / d[c];
+      if (a > b) std::swap(a, b);
+      t0 = std::max(t0, a);
+      t1 = std::min(t1, b);
+      if (t0 > t1) return false;
+    }
+    return true;
+  }
+
+  // Whether the segment o + t d, t in (tmin, tmax), crosses a triangle that
+  // does not use vertex `skip`.
+  bool blocked(const Vec3& o, const Vec3& d, double tmin, double tmax, int32_t skip) const {
+    if (nodes.empty()) return false;
+    int32_t stack[128];
+    int32_t top = 0;
+    stack[top++] = 0;
+    while (top) {
+      const Node& n = nodes[stack[--top]];
+      if (!segment_box(o, d, n.lo, n.hi)) continue;
+      if (n.left < 0) {
+        for (int32_t i = n.first; i < n.first + n.count; ++i) {
+          const auto& tr = (*tris)[order[i]];
+          if (tr[0] == skip || tr[1] == skip || tr[2] == skip) continue;
+          if (hits(o, d, tr, tmin, tmax)) return true;
+        }
+      } else if (top < 126) {
+        stack[top++] = n.left;
+        stack[top++] = n.right;
+      }
+    }
+    return false;
+  }
+
+  bool hits(const Vec3& o, const Vec3& d, const std::array<int32_t, 3>& tr, double tmin,
+            double tmax) const {
+    // Moller-Trumbore.
+    const Vec3& a = (*p)[tr[0]];
+    const Vec3 e1 = sub((*p)[tr[1]], a), e2 = sub((*p)[tr[2]], a);
+    const Vec3 h = cross(d, e2);
+    const double det = dot(e1, h);
+    if (std::abs(det) < 1e-30) return false;
+    const double inv = 1.0 / det;
+    const Vec3 s = sub(o, a);
+    const double u = dot(s, h) * inv;
+    if (u < 0.0 || u > 1.0) return false;
+    const Vec3 q = cross(s, e1);
+    const double v = dot(d, q) * inv;
+    if (v < 0.0 || u + v > 1.0) return false;
+    const double t = dot(e2, q) * inv;
+    return t > tmin && t < tmax;
+  }
+};
+
+struct UnionFind {
+  std::vector<int32_t> parent;
+  explicit UnionFind(int32_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int32_t find(int32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(int32_t a, int32_t b) { parent[find(a)] = find(b); }
+};
+
+// H = kHeat / d^2. With this system's scaling (cotangent weights halved,
+// barycentric vertex areas), 4 gives the balance of Blender's bone heat:
+// on a clean tube the weights then differ from Blender's by 0.002 on average.
+constexpr double kHeat = 4.0;
+
+// Blender's trim of small weights (meshlaplacian.c): below kTrimEnd a
+// weight goes, up to kTrimStart it fades in, so tails do not reach far.
+constexpr float kTrimStart = 0.05f, kTrimEnd = 0.025f;
+
+void validate(const AutoWeightsDesc& d, const int32_t* out_bones, const float* out_weights) {
+  if (d.num_vertices < 0) throw InvalidArgument("positions: negative vertex count");
+  if (d.num_triangles < 0) throw InvalidArgument("triangles: negative count");
+  if (d.num_bones < 1) throw InvalidArgument("bone_heads: at least one bone is needed");
+  if (d.max_influences < 1) throw InvalidArgument("max_influences: must be at least 1");
+  if (d.smoothing < 0) throw InvalidArgument("smoothing: must not be negative");
+  if (d.num_vertices > 0 && (!d.positions || !out_bones || !out_weights))
+    throw InvalidArgument("positions: null pointer");
+  if (d.num_triangles > 0 && !d.triangles) throw InvalidArgument("triangles: null pointer");
+  if (!d.bone_heads || !d.bone_tails) throw InvalidArgument("bone_heads: null pointer");
+  for (int64_t i = 0; i < 3 * int64_t(d.num_vertices); ++i)
+    if (!std::isfinite(d.positions[i]))
+      throw InvalidArgument("positions: vertex " + std::to_string(i / 3) + " is not finite");
+  for (int64_t i = 0; i < 3 * int64_t(d.num_triangles); ++i)
+    if (d.triangles[i] < 0 || d.triangles[i] >= d.num_vertices)
+      throw InvalidArgument("triangles: triangle " + std::to_string(i / 3) + " refers to vertex " +
+                            std::to_string(d.triangles[i]) + ", but there are " +
+                            std::to_string(d.num_vertices));
+  for (int32_t b = 0; b < d.num_bones; ++b) {
+    double len2 = 0;
+    for (int c = 0; c < 3; ++c) {
+      const float h = d.bone_heads[3 * b + c], t = d.bone_tails[3 * b + c];
+      if (!std::isfinite(h) || !std::isfinite(t))
+        throw InvalidArgument("bone_heads: bone " + std::to_string(b) + " is not finite");
+      len2 += double(t - h) * double(t - h);
+    }
+    if (!(len2 > 0))
+      throw InvalidArgument("bone_tails: bone " + std::to_string(b) +
+                            " has zero length (head == tail)");
+  }
+}
+
+}  // namespace
+
+AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bones,
+                                       float* out_weights) {
+  validate(d, out_bones, out_weights);
+  AutoWeightsReport report;
+  const int32_t nv = d.num_vertices, nb = d.num_bones, k = d.max_influences;
+  if (nv == 0) return report;
+
+  // --- sizes and tolerances relative to the mesh -------------------------------
+  Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (int32_t v = 0; v < nv; ++v)
+    for (int c = 0; c < 3; ++c) {
+      lo[c] = std::min(lo[c], double(d.positions[3 * v + c]));
+      hi[c] = std::max(hi[c], double(d.positions[3 * v + c]));
+    }
+  double diag = norm(sub(hi, lo));
+  if (!(diag > 0)) diag = 1.0;  // a single point
+  const double weld_eps = 1e-6 * diag;
+
+  // --- weld near-duplicate vertices -------------------------------------------
+  std::vector<int32_t> to_welded(nv);
+  std::vector<Vec3> p;  // welded positions
+  {
+    Grid grid{weld_eps * 2, {}};
+    for (int32_t v = 0; v < nv; ++v) {
+      const Vec3 x{d.positions[3 * v], d.positions[3 * v + 1], d.positions[3 * v + 2]};
+      const auto c = grid.coord(x);
+      int32_t found = -1;
+      for (int64_t dx = -1; dx <= 1 && found < 0; ++dx)
+        for (int64_t dy = -1; dy <= 1 && found < 0; ++dy)
+          for (int64_t dz = -1; dz <= 1 && found < 0; ++dz) {
+            auto it = grid.cells.find(Grid::key(c[0] + dx, c[1] + dy, c[2] + dz));
+            if (it == grid.cells.end()) continue;
+            for (int32_t w : it->second)
+              if (norm(sub(p[w], x)) <= weld_eps) {
+                found = w;
+                break;
+              }
+          }
+      if (found < 0) {
+        found = static_cast<int32_t>(p.size());
+        p.push_back(x);
+        grid.insert(x, found);
+      }
+      to_welded[v] = found;
+    }
+  }
+  const int32_t n = static_cast<int32_t>(p.size());
+  report.welded_vertices = nv - n;
+
+  // --- triangles, without degenerate ones ---------------------------------------
+  std::vector<std::array<int32_t, 3>> tris;
+  tris.reserve(d.num_triangles);
+  const double min_area = 1e-14 * diag * diag;
+  for (int32_t t = 0; t < d.num_triangles; ++t) {
+    std::array<int32_t, 3> tr{to_welded[d.triangles[3 * t]], to_welded[d.triangles[3 * t + 1]],
+                              to_welded[d.triangles[3 * t + 2]]};
+    if (tr[0] == tr[1] || tr[1] == tr[2] || tr[0] == tr[2]) {
+      ++report.dropped_triangles;
+      continue;
+    }
+    const double area = 0.5 * norm(cross(sub(p[tr[1]], p[tr[0]]), sub(p[tr[2]], p[tr[0]])));
+    if (!(area > min_area)) {
+      ++report.dropped_triangles;
+      continue;
+    }
+    tris.push_back(tr);
+  }
+
+  // --- components ---------------------------------------------------------------
+  UnionFind uf(n);
+  for (const auto& tr : tris) {
+    uf.unite(tr[0], tr[1]);
+    uf.unite(tr[1], tr[2]);
+  }
+  std::vector<int32_t> component(n);
+  {
+    std::unordered_map<int32_t, int32_t> ids;
+    for (int32_t v = 0; v < n; ++v) {
+      const int32_t r = uf.find(v);
+      auto it = ids.find(r);
+      if (it == ids.end()) it = ids.emplace(r, static_cast<int32_t>(ids.size())).first;
+      component[v] = it->second;
+    }
+    report.components = static_cast<int32_t>(ids.size());
+  }
+
+  // --- nearest visible bone per vertex -----------------------------------------
+  std::vector<Vec3> heads(nb), tails(nb);
+  for (int32_t b = 0; b < nb; ++b) {
+    heads[b] = {d.bone_heads[3 * b], d.bone_heads[3 * b + 1], d.bone_heads[3 * b + 2]};
+    tails[b] = {d.bone_tails[3 * b], d.bone_tails[3 * b + 1], d.bone_tails[3 * b + 2]};
+  }
+  Bvh bvh;
+  if (d.visibility) bvh.build(p, tris);
+  std::vector<double> heat(n, 0.0);    // H: 1/d^2 to the nearest visible bone, or 0
+  std::vector<int32_t> nearest(n, -1); // that bone
+  auto find_heat = [&](bool use_visibility) {
+    parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
+      std::vector<std::pair<double, int32_t>> order(nb);
+      for (int64_t v = begin; v < end; ++v) {
+        for (int32_t b = 0; b < nb; ++b)
+          order[b] = {norm(sub(closest_on_segment(p[v], heads[b], tails[b]), p[v])), b};
+        std::sort(order.begin(), order.end());
+        heat[v] = 0.0;
+        nearest[v] = -1;
+        for (const auto& [dist, b] : order) {
+          const Vec3 q = closest_on_segment(p[v], heads[b], tails[b]);
+          if (use_visibility &&
+              bvh.blocked(p[v], sub(q, p[v]), 1e-6, 1.0 - 1e-6, static_cast<int32_t>(v)))
+            continue;
+          const double dd = std::max(dist, 1e-4 * diag);
+          heat[v] = kHeat / (dd * dd);
+          nearest[v] = b;
+          break;
+        }
+      }
+    });
+  };
+  find_heat(d.visibility);
+  if (d.visibility && std::none_of(nearest.begin(), nearest.end(), [](int32_t b) { return b >= 0; })) {
+    report.visibility_ignored = 1;
+    find_heat(false);
+  }
+  // Components that see no bone are filled from the nearest weighted surface.
+  std::vector<char> component_seen(report.components, 0);
+  for (int32_t v = 0; v < n; ++v)
+    if (nearest[v] >= 0) component_seen[component[v]] = 1;
+  report.hidden_components =
+      static_cast<int32_t>(std::count(component_seen.begin(), component_seen.end(), 0));
+  std::vector<char> solved(n);
+  for (int32_t v = 0; v < n; ++v) {
+    solved[v] = component_seen[component[v]];
+    if (solved[v] && nearest[v] < 0) ++report.unseen_vertices;
+  }
+
+  // --- the Laplacian: clamped cotangents + a small graph term, lumped mass -------
+  std::vector<double> mass(n, 0.0);
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(tris.size() * 12 + n);
+  std::vector<double> diagonal(n, 0.0);
+  double mean_weight = 0.0;
+  std::vector<std::array<double, 3>> cot(tris.size());
+  for (size_t t = 0; t < tris.size(); ++t) {
+    const auto& tr = tris[t];
+    const double area = 0.5 * norm(cross(sub(p[tr[1]], p[tr[0]]), sub(p[tr[2]], p[tr[0]])));
+    for (int c = 0; c < 3; ++c) mass[tr[c]] += area / 3.0;
+    for (int c = 0; c < 3; ++c) {
+      // The angle at corner c faces the edge (c+1, c+2).
+      const Vec3 a = sub(p[tr[(c + 1) % 3]], p[tr[c]]), b = sub(p[tr[(c + 2) % 3]], p[tr[c]]);
+      const double s = norm(cross(a, b));
+      cot[t][c] = std::min(1e5, std::max(0.0, dot(a, b) / std::max(s, 1e-300)));
+      mean_weight += cot[t][c];
+    }
+  }
+  mean_weight = tris.empty() ? 1.0 : mean_weight / (3.0 * tris.size());
+  const double graph = 1e-3 * std::max(mean_weight, 1e-6);
+  for (size_t t = 0; t < tris.size(); ++t) {
+    const auto& tr = tris[t];
+    for (int c = 0; c < 3; ++c) {
+      const int32_t i = tr[(c + 1) % 3], j = tr[(c + 2) % 3];
+      if (!solved[i]) continue;  // whole components are in or out together
+      const double w = 0.5 * cot[t][c] + 0.5 * graph;  // each edge is seen from two sides
+      entries.emplace_back(i, j, -w);
+      entries.emplace_back(j, i, -w);
+      diagonal[i] += w;
+      diagonal[j] += w;
+    }
+  }
+  double mean_mass = 0.0;
+  for (double m : mass) mean_mass += m;
+  mean_mass = mean_mass / n;
+  if (!(mean_mass > 0)) mean_mass = diag * diag * 1e-6;
+  for (int32_t v = 0; v < n; ++v) {
+    mass[v] = std::max(mass[v], 1e-6 * mean_mass);
+    // Vertices outside the solve keep an identity row.
+    const double value = solved[v] ? diagonal[v] + mass[v] * heat[v] : 1.0;
+    entries.emplace_back(v, v, value);
+  }
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(entries.begin(), entries.end());
+  entries.clear();
+  entries.shrink_to_fit();
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+  solver.compute(A);
+  if (solver.info() != Eigen::Success)
+    throw InvalidArgument("positions: the heat system could not be factored");
+
+  // --- one solve per bone, in parallel -----------------------------------------
+  std::vector<float> w(static_cast<size_t>(n) * nb, 0.0f);  // vertex-major
+  parallel_for(nb, 1, d.threads, [&](int64_t begin, int64_t end) {
+    Eigen::VectorXd rhs(n), x(n);
+    for (int64_t b = begin; b < end; ++b) {
+      for (int32_t v = 0; v < n; ++v)
+        rhs[v] = solved[v] && nearest[v] == b ? mass[v] * heat[v] : 0.0;
+      x = solver.solve(rhs);
+      for (int32_t v = 0; v < n; ++v)
+        w[static_cast<size_t>(v) * nb + b] =
+            solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, x[v]))) : 0.0f;
+    }
+  });
+
+  // --- optional smoothing over edges -------------------------------------------
+  if (d.smoothing > 0 && !tris.empty()) {
+    std::vector<std::vector<int32_t>> ring(n);
+    for (const auto& tr : tris)
+      for (int c = 0; c < 3; ++c) {
+        ring[tr[c]].push_back(tr[(c + 1) % 3]);
+        ring[tr[c]].push_back(tr[(c + 2) % 3]);
+      }
+    std::vector<float> next(w.size());
+    for (int it = 0; it < d.smoothing; ++it) {
+      parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
+        for (int64_t v = begin; v < end; ++v) {
+          float* out = &next[static_cast<size_t>(v) * nb];
+          const float* self = &w[static_cast<size_t>(v) * nb];
+          if (ring[v].empty() || !solved[v]) {
+            std::copy(self, self + nb, out);
+            continue;
+          }
+          for (int32_t b = 0; b < nb; ++b) {
+            double sum = 0;
+            for (int32_t u : ring[v]) sum += w[static_cast<size_t>(u) * nb + b];
+            out[b] = static_cast<float>(0.5 * self[b] + 0.5 * sum / ring[v].size());
+          }
+        }
+      });
+      w.swap(next);
+    }
+  }
+
+  // --- hidden components: the weights of the nearest weighted vertex -------------
+  if (report.hidden_components > 0) {
+    Grid grid{diag / 64.0, {}};
+    for (int32_t v = 0; v < n; ++v)
+      if (solved[v]) grid.insert(p[v], v);
+    for (int32_t v = 0; v < n; ++v) {
+      if (solved[v]) continue;
+      const auto c = grid.coord(p[v]);
+      int32_t best = -1;
+      double best_d = std::numeric_limits<double>::infinity();
+      // Shells of cells of growing radius; after the first hit, one more
+      // shell (a closer point may sit there); far away, all solved vertices.
+      auto scan = [&](int64_t r) {
+        for (int64_t dx = -r; dx <= r; ++dx)
+          for (int64_t dy = -r; dy <= r; ++dy)
+            for (int64_t dz = -r; dz <= r; ++dz) {
+              if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
+              auto it = grid.cells.find(Grid::key(c[0] + dx, c[1] + dy, c[2] + dz));
+              if (it == grid.cells.end()) continue;
+              for (int32_t u : it->second) {
+                const double dist = norm(sub(p[u], p[v]));
+                if (dist < best_d) {
+                  best_d = dist;
+                  best = u;
+                }
+              }
+            }
+      };
+      int64_t r = 0;
+      for (; r <= 8 && best < 0; ++r) scan(r);
+      if (best >= 0) {
+        scan(r);
+      } else {
+        for (int32_t u = 0; u < n; ++u) {
+          if (!solved[u]) continue;
+          const double dist = norm(sub(p[u], p[v]));
+          if (dist < best_d) {
+            best_d = dist;
+            best = u;
+          }
+        }
+      }
+      if (best >= 0) {
+        std::copy(&w[static_cast<size_t>(best) * nb], &w[static_cast<size_t>(best) * nb] + nb,
+                  &w[static_cast<size_t>(v) * nb]);
+        ++report.copied_vertices;
+      }
+    }
+  }
+
+  // --- top K, normalized; back to the original vertices ---------------------------
+  std::vector<int32_t> kb(static_cast<size_t>(n) * k);
+  std::vector<float> kw(static_cast<size_t>(n) * k);
+  parallel_for(n, 4096, d.threads, [&](int64_t begin, int64_t end) {
+    std::vector<std::pair<float, int32_t>> order(nb);
+    for (int64_t v = begin; v < end; ++v) {
+      const float* row = &w[static_cast<size_t>(v) * nb];
+      double kept = 0.0;
+      for (int32_t b = 0; b < nb; ++b) {
+        const float x = row[b];
+        const float trimmed = x >= kTrimStart ? x
+                              : x > kTrimEnd  ? x * (x - kTrimEnd) / (kTrimStart - kTrimEnd)
+                                              : 0.0f;
+        order[b] = {trimmed, b};
+        kept += trimmed;
+      }
+      if (!(kept > 0))  // only tiny weights (many bones far away): keep them all
+        for (int32_t b = 0; b < nb; ++b) order[b] = {row[b], b};
+      std::partial_sort(order.begin(), order.begin() + std::min(k, nb), order.end(),
+                        [](const auto& a, const auto& b) {
+                          return a.first != b.first ? a.first > b.first : a.second < b.second;
+                        });
+      double total = 0;
+      for (int32_t j = 0; j < std::min(k, nb); ++j)
+        if (order[j].first > 1e-6f) total += order[j].first;
+      int32_t* ob = &kb[static_cast<size_t>(v) * k];
+      float* ow = &kw[static_cast<size_t>(v) * k];
+      if (!(total > 0)) {
+        // Nothing reached this vertex (cannot happen for a solved or copied
+        // vertex; kept as a guarantee): all on the nearest bone.
+        int32_t best = 0;
+        double best_d = 1e300;
+        for (int32_t b = 0; b < nb; ++b) {
+          const double dist = norm(sub(closest_on_segment(p[v], heads[b], tails[b]), p[v]));
+          if (dist < best_d) {
+            best_d = dist;
+            best = b;
+          }
+        }
+        for (int32_t j = 0; j < k; ++j) {
+          ob[j] = best;
+          ow[j] = j == 0 ? 1.0f : 0.0f;
+        }
+        continue;
+      }
+      for (int32_t j = 0; j < k; ++j) {
+        const bool used = j < nb && order[j].first > 1e-6f;
+        ob[j] = used ? order[j].second : order[0].second;
+        ow[j] = used ? static_cast<float>(order[j].first / total) : 0.0f;
+      }
+    }
+  });
+  for (int32_t v = 0; v < nv; ++v) {
+    const int32_t wv = to_welded[v];
+    std::copy(&kb[static_cast<size_t>(wv) * k], &kb[static_cast<size_t>(wv) * k] + k,
+              out_bones + static_cast<size_t>(v) * k);
+    std::copy(&kw[static_cast<size_t>(wv) * k], &kw[static_cast<size_t>(wv) * k] + k,
+              out_weights + static_cast<size_t>(v) * k);
+  }
+  return report;
+}
+
+}  // namespace skinkit

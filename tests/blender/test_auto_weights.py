@@ -1,0 +1,156 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""skinkit.auto_weights: full coverage on every mesh of the robustness corpus
+(Blender's bone heat recorded beside it), weights that sum to one on at most
+K deform bones, independent of scale, as close to artist weights as bone
+heat, no torn seams; options and errors."""
+
+import os
+import sys
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+sys.path.insert(0, os.path.join(harness.ROOT, "benchmarks"))
+import auto_weights as aw  # noqa: E402
+
+
+def test_corpus_full_coverage_where_bone_heat_may_fail():
+    rows = aw.corpus()
+    for name, blender_cov, _, skinkit_cov, _ in rows:
+        print("corpus %-16s Blender bone heat %.3f, SkinKit %.3f" % (name, blender_cov, skinkit_cov))
+    assert len(rows) == 15
+    assert all(r[3] == 1.0 for r in rows), [r for r in rows if r[3] < 1.0]
+    # Every vertex: weights sum to one on at most 4 deform bones, each in [0, 1].
+    for obj in (o for o in bpy.data.objects if o.type == 'MESH' and "." not in o.name):
+        rig = bpy.data.objects[obj.name + ".Rig"]
+        bones = [b.name for b in rig.data.bones if b.use_deform]
+        w = aw.dense_weights(obj, bones)
+        np.testing.assert_allclose(w.sum(1), 1.0, atol=1e-6, err_msg=obj.name)
+        assert ((w > 0).sum(1) <= 4).all() and (w >= 0).all() and (w <= 1).all(), obj.name
+        assert any(m.type == 'ARMATURE' and m.object == rig for m in obj.modifiers), obj.name
+
+
+def weights_of(name):
+    obj = bpy.data.objects[name]
+    return aw.dense_weights(obj, ["Upper", "Lower"])
+
+
+def test_weights_do_not_depend_on_scale_or_defects_that_do_not_change_the_shape():
+    aw.corpus()
+    clean = weights_of("Clean")
+    for name in ("Scale001", "Scale100", "NegativeScale"):
+        np.testing.assert_allclose(weights_of(name), clean, atol=1e-3, err_msg=name)
+    # Duplicates: the same surface, every face split: the welded result per position.
+    dup = bpy.data.objects["Duplicates"]
+    clean_obj = bpy.data.objects["Clean"]
+    co_clean = np.array([v.co for v in clean_obj.data.vertices])
+    key = {tuple(np.round(c, 5)): i for i, c in enumerate(co_clean)}
+    wd = weights_of("Duplicates")
+    for v in dup.data.vertices:
+        i = key[tuple(np.round(np.array(v.co), 5))]
+        assert np.abs(wd[v.index] - clean[i]).max() < 1e-3
+    # Tiny versions equal their full-size ones (same mesh data, object scale
+    # 0.001 on mesh and rig).
+    for name in ("IslandsTiny", "DuplicatesTiny", "ZeroAreaTiny", "InnerFacesTiny"):
+        diff = np.abs(weights_of(name) - weights_of(name[:-4]))
+        assert diff.max() < 1e-3, (name, diff.max())
+
+
+def test_hidden_island_takes_the_weights_around_it():
+    harness.open_fixture("06_weights_corpus")
+    obj = bpy.data.objects["Islands"]
+    rig = bpy.data.objects["Islands.Rig"]
+    harness.select_only(obj)
+    rig.select_set(True)
+    assert bpy.ops.skinkit.auto_weights() == {'FINISHED'}
+    w = weights_of("Islands")
+    co = np.array([v.co for v in obj.data.vertices])
+    inner = np.linalg.norm(co - [0.15, 0.0, 1.6], axis=1) < 0.035
+    tube = np.linalg.norm(co[:, :2], axis=1) > 0.2
+    near = tube & (np.abs(co[:, 2] - 1.6) < 0.1)
+    assert inner.sum() > 10
+    # Mostly the Lower bone, like the skin around it.
+    assert np.abs(w[inner].mean(0) - w[near].mean(0)).max() < 0.1, (w[inner].mean(0), w[near].mean(0))
+
+
+def test_quality_against_artist_weights_no_worse_than_bone_heat():
+    for fixture, name in (("01_bend_tube", "Tube"), ("05_real_character", "Figure")):
+        q = aw.quality_case(fixture, name)
+        print("quality %s: deviation Blender %.3e, SkinKit %.3e; Dirichlet %s"
+              % (name, q["blender"][0], q["skinkit"][0],
+                 {k: round(v[1], 5) for k, v in q.items()}))
+        assert q["skinkit"][0] <= 1.1 * q["blender"][0], (name, q)
+
+
+def test_split_seams_do_not_tear():
+    # The real character is flat shaded: 370 vertices at 130 positions.
+    harness.open_fixture("05_real_character")
+    obj = bpy.data.objects["Figure"]
+    rig = next(m.object for m in obj.modifiers if m.type == 'ARMATURE')
+    obj.vertex_groups.clear()
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.auto_weights() == {'FINISHED'}
+    rest = np.array([v.co for v in obj.data.vertices])
+    _, inverse = np.unique(np.round(rest, 5), axis=0, return_inverse=True)
+    bpy.context.scene.frame_set(0)  # the most posed frame
+    posed = harness.evaluated_positions(obj)
+    for g in range(inverse.max() + 1):
+        members = np.flatnonzero(inverse == g)
+        if len(members) > 1:
+            spread = np.linalg.norm(posed[members] - posed[members[0]], axis=1).max()
+            assert spread < 1e-5, (g, spread)
+    assert rig is not None
+
+
+def test_options_locked_groups_selected_bones_and_mirror():
+    harness.open_fixture("03_humanoid")
+    obj = bpy.data.objects["Body"]
+    rig = bpy.data.objects["Armature"]
+    locked = obj.vertex_groups["Head"]
+    before = aw.dense_weights(obj, ["Head"])
+    locked.lock_weight = True
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.auto_weights(keep_locked=True) == {'FINISHED'}
+    np.testing.assert_array_equal(aw.dense_weights(obj, ["Head"]), before)
+    # Selected bones only: other groups untouched.
+    locked.lock_weight = False
+    others = aw.dense_weights(obj, ["Spine", "Chest"])
+    from skinkit.blender import compat
+    for b in rig.data.bones:
+        compat.select_bone(rig, b, b.name.startswith("Thigh"))
+    assert bpy.ops.skinkit.auto_weights(only_selected=True) == {'FINISHED'}
+    np.testing.assert_array_equal(aw.dense_weights(obj, ["Spine", "Chest"]), others)
+    # X mirror: left and right weights mirror each other.
+    assert bpy.ops.skinkit.auto_weights(mirror_x=True) == {'FINISHED'}
+    names = [b.name for b in rig.data.bones if b.use_deform]
+    w = aw.dense_weights(obj, names)
+    co = np.array([v.co for v in obj.data.vertices])
+    diag = harness.bbox_diagonal(co)
+    key = {tuple(k): i for i, k in enumerate(np.round(co / (1e-4 * diag)).astype(np.int64))}
+    swap = [names.index(n.replace(".L", ".X").replace(".R", ".L").replace(".X", ".R")) for n in names]
+    pairs = 0
+    for i, k in enumerate(np.round(co / (1e-4 * diag)).astype(np.int64)):
+        j = key.get((-k[0], k[1], k[2]))
+        if j is not None:
+            pairs += 1
+            assert np.abs(w[i] - w[j][swap]).max() < 1e-3, i
+    assert pairs > 100
+
+
+def test_errors_are_clear():
+    harness.open_fixture("06_weights_corpus")
+    obj = bpy.data.objects["Clean"]
+    harness.select_only(obj)  # no modifier, no parent, no armature selected
+    harness.expect_error(lambda: bpy.ops.skinkit.auto_weights(), "No armature")
+    mesh = bpy.data.meshes.new("Empty")
+    empty = bpy.data.objects.new("Empty", mesh)
+    bpy.context.scene.collection.objects.link(empty)
+    empty.modifiers.new("Armature", 'ARMATURE').object = bpy.data.objects["Clean.Rig"]
+    harness.select_only(empty)
+    harness.expect_error(lambda: bpy.ops.skinkit.auto_weights(), "no vertices")
+
+
+harness.run(globals())
