@@ -103,8 +103,8 @@ int32_t skinkit_two_bone_ik(int32_t count, const double* root, const double* mid
       }
       job.out_mid = &new_mid;
       job.out_end = &new_end;
-      job.out_root_rotation = &root_rotation;
-      job.out_mid_rotation = &mid_rotation;
+      if (out_root_rotation) job.out_root_rotation = &root_rotation;
+      if (out_mid_rotation) job.out_mid_rotation = &mid_rotation;
       job.out_stretch = &stretch;
       job.out_reached = &reached;
       return job;

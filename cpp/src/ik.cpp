@@ -191,7 +191,7 @@ void TwoBoneIKJob::run() const {
     out_e = end;
   } else {
     const bool rotations = weight < 1.0 || out_root_rotation || out_mid_rotation;
-    dquat root_rot, mid_rot;
+    dquat root_rot(1.0, 0.0, 0.0, 0.0), mid_rot(1.0, 0.0, 0.0, 0.0);
     if (rotations) {
       // Solved hinge axis: the solved chain bends positively about b x u.
       // Input hinge fallback for a straight limb: the solved hinge made
@@ -260,7 +260,7 @@ const char* AimJob::validate() const noexcept {
 
 void AimJob::run() const {
   if (const char* message = validate()) throw InvalidArgument(message);
-  const dquat q0 = canonical(joint_rotation);
+  const dquat q0 = canonical(glm::normalize(joint_rotation));
   const dvec3 f = glm::normalize(forward), up_l = glm::normalize(up);  // local
   const dvec3 v = target - joint;                                        // model
   const double dist = glm::length(v);
