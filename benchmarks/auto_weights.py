@@ -22,6 +22,8 @@ import bpy
 import numpy as np
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scenes  # noqa: E402
 
 
 def dense_weights(obj, bone_names):
@@ -148,43 +150,8 @@ def speed_scene(num_vertices, bones=19):
     for c in (bpy.data.objects, bpy.data.meshes, bpy.data.armatures):
         for item in list(c):
             c.remove(item)
-    segments = 64
-    rings = max(2, num_vertices // segments)
-    length = 10.0
-    z = np.linspace(0.0, length, rings)
-    a = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
-    zz, aa = np.meshgrid(z, a, indexing="ij")
-    r = 0.5 + 0.1 * np.sin(zz * 3)
-    co = np.stack([r * np.cos(aa), r * np.sin(aa), zz], -1).reshape(-1, 3).astype(np.float32)
-    rr, ss = np.meshgrid(np.arange(rings - 1), np.arange(segments), indexing="ij")
-    v0 = rr * segments + ss
-    v1 = rr * segments + (ss + 1) % segments
-    quads = np.stack([v0, v1, v1 + segments, v0 + segments], -1).reshape(-1).astype(np.int32)
-    mesh = bpy.data.meshes.new("Tube")
-    mesh.vertices.add(len(co))
-    mesh.vertices.foreach_set("co", co.reshape(-1))
-    mesh.loops.add(len(quads))
-    mesh.loops.foreach_set("vertex_index", quads)
-    mesh.polygons.add(len(quads) // 4)
-    mesh.polygons.foreach_set("loop_start", np.arange(0, len(quads), 4, dtype=np.int32))
-    mesh.polygons.foreach_set("loop_total", np.full(len(quads) // 4, 4, dtype=np.int32))
-    mesh.update(calc_edges=True)
-    obj = bpy.data.objects.new("Tube", mesh)
-    rig = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
-    bpy.context.scene.collection.objects.link(obj)
-    bpy.context.scene.collection.objects.link(rig)
-    bpy.context.view_layer.objects.active = rig
-    bpy.ops.object.mode_set(mode='EDIT')
-    parent = None
-    for i in range(bones):
-        b = rig.data.edit_bones.new("B%02d" % i)
-        b.head = (0, 0, length * i / bones)
-        b.tail = (0, 0, length * (i + 1) / bones)
-        b.parent = parent
-        b.use_connect = parent is not None
-        parent = b
-    bpy.ops.object.mode_set(mode='OBJECT')
-    return obj, rig
+    obj = scenes.tube("Tube", num_vertices, 64, 10.0, radius=lambda z: 0.5 + 0.1 * np.sin(z * 3))
+    return obj, scenes.bone_chain("Rig", bones, 10.0)
 
 
 def speed(sizes):

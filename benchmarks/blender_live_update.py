@@ -16,8 +16,13 @@ import argparse
 import sys
 import time
 
+import os
+
 import bpy
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scenes  # noqa: E402
 
 BONES = 64
 
@@ -40,41 +45,12 @@ def clear_scene():
 
 def build_scene(num_vertices):
     clear_scene()
-    segments = 100
-    rings = max(2, num_vertices // segments)
-    z = np.linspace(0.0, 10.0, rings)
-    a = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
-    zz, aa = np.meshgrid(z, a, indexing="ij")
-    co = np.stack([np.cos(aa), np.sin(aa), zz], -1).reshape(-1, 3).astype(np.float32)
-    r, s = np.meshgrid(np.arange(rings - 1), np.arange(segments), indexing="ij")
-    v0 = r * segments + s
-    v1 = r * segments + (s + 1) % segments
-    quads = np.stack([v0, v1, v1 + segments, v0 + segments], -1).reshape(-1).astype(np.int32)
-    mesh = bpy.data.meshes.new("Tube")
-    mesh.vertices.add(len(co))
-    mesh.vertices.foreach_set("co", co.reshape(-1))
-    mesh.loops.add(len(quads))
-    mesh.loops.foreach_set("vertex_index", quads)
-    mesh.polygons.add(len(quads) // 4)
-    mesh.polygons.foreach_set("loop_start", np.arange(0, len(quads), 4, dtype=np.int32))
-    mesh.polygons.foreach_set("loop_total", np.full(len(quads) // 4, 4, dtype=np.int32))
-    mesh.update(calc_edges=True)
-    obj = bpy.data.objects.new("Tube", mesh)
-    arm = bpy.data.objects.new("Rig", bpy.data.armatures.new("Rig"))
+    obj = scenes.tube("Tube", num_vertices, 100, 10.0)
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    obj.data.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    arm = scenes.bone_chain("Rig", BONES, 10.0)
     scene = bpy.context.scene
-    scene.collection.objects.link(obj)
-    scene.collection.objects.link(arm)
-    bpy.context.view_layer.objects.active = arm
-    bpy.ops.object.mode_set(mode='EDIT')
-    parent = None
-    for i in range(BONES):
-        b = arm.data.edit_bones.new("B%02d" % i)
-        b.head = (0, 0, 10.0 * i / BONES)
-        b.tail = (0, 0, 10.0 * (i + 1) / BONES)
-        b.parent = parent
-        b.use_connect = parent is not None
-        parent = b
-    bpy.ops.object.mode_set(mode='OBJECT')
     # 4 influences: the bones whose centres are nearest along Z, weights ~ 1/distance.
     centres = (np.arange(BONES) + 0.5) * 10.0 / BONES
     d = np.abs(co[:, 2:3] - centres[None, :])

@@ -28,6 +28,10 @@ bool finite(const dquat& q) {
   return std::isfinite(q.w) && std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z);
 }
 
+// |v| (glm::length compiles to a libm call here; this inlines sqrtsd).
+double norm(const dvec3& v) { return std::sqrt(glm::dot(v, v)); }
+double norm(const dquat& q) { return std::sqrt(glm::dot(q, q)); }
+
 double max_abs(const dvec3& v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
 // The part of v perpendicular to the unit vector u.
@@ -49,7 +53,7 @@ dvec3 any_perpendicular(const dvec3& u) {
 
 // Unit v / |v| if |v| > threshold, else false.
 bool normalized_if_above(const dvec3& v, double threshold, dvec3* out) {
-  const double len = glm::length(v);
+  const double len = norm(v);
   if (!(len > threshold)) return false;
   *out = v / len;
   return true;
@@ -75,7 +79,7 @@ dvec3 orthonormal_to(const dvec3& v, const dvec3& u) {
 // the angle.
 dquat scale_rotation(const dquat& q, double t) {
   const dvec3 v(q.x, q.y, q.z);
-  const double s = glm::length(v);
+  const double s = norm(v);
   if (s == 0.0) return dquat(1.0, 0.0, 0.0, 0.0);
   const double half = std::atan2(s, q.w) * t;
   const dvec3 axis = v / s;
@@ -98,7 +102,7 @@ const char* check_two_bone(const TwoBoneIKJob& j, double* upper_length, double* 
   if (!(j.max_stretch >= 1.0 && std::isfinite(j.max_stretch)))
     return "max_stretch: must be finite and >= 1";
   if (!(j.weight >= 0.0 && j.weight <= 1.0)) return "weight: must be in [0, 1]";
-  const double l1 = glm::length(j.mid - j.root), l2 = glm::length(j.end - j.mid);
+  const double l1 = norm(j.mid - j.root), l2 = norm(j.end - j.mid);
   const double chain = l1 + l2;
   if (!std::isfinite(chain)) return "mid: the chain is too long to measure";
   if (!(chain > 1e-100) || !(l1 > 1e-9 * chain))
@@ -135,7 +139,7 @@ void TwoBoneIKJob::run() const {
 
   // Unit root->target direction u and distance d.
   const dvec3 to_target = target - root;
-  double d = glm::length(to_target);
+  double d = norm(to_target);
   dvec3 u;
   if (d > 1e-12 * chain) {
     u = to_target / d;
@@ -158,8 +162,8 @@ void TwoBoneIKJob::run() const {
   dvec3 b;
   const dvec3 to_pole = pole - root;
   const dvec3 pole_perp = perpendicular_part(to_pole, u);
-  const double pole_perp_len = glm::length(pole_perp);
-  if (pole_perp_len > 1e-9 * glm::length(to_pole) && pole_perp_len > 1e-15 * chain) {
+  const double pole_perp_len = norm(pole_perp);
+  if (pole_perp_len > 1e-9 * norm(to_pole) && pole_perp_len > 1e-15 * chain) {
     b = pole_perp / pole_perp_len;
   } else if (!normalized_if_above(perpendicular_part(upper, u), 1e-9 * l1, &b) &&
              !(has_hinge_in && normalized_if_above(glm::cross(u, hinge_in), 1e-9, &b))) {
@@ -233,7 +237,7 @@ void TwoBoneIKJob::run() const {
   if (out_stretch) *out_stretch = out_s;
   if (out_reached) {
     const double tolerance = 1e-9 * out_s * chain + 1e-15 * (max_abs(root) + max_abs(target));
-    *out_reached = glm::length(out_e - target) <= tolerance;
+    *out_reached = norm(out_e - target) <= tolerance;
   }
 }
 
@@ -242,7 +246,7 @@ void TwoBoneIKJob::run() const {
 const char* AimJob::validate() const noexcept {
   if (!finite(joint)) return "joint: not finite";
   if (!finite(joint_rotation)) return "joint_rotation: not finite";
-  if (!(std::abs(glm::length(joint_rotation) - 1.0) <= 1e-3))
+  if (!(std::abs(norm(joint_rotation) - 1.0) <= 1e-3))
     return "joint_rotation: not a unit quaternion";
   if (!finite(target)) return "target: not finite";
   if (!finite(forward)) return "forward: not finite";
@@ -250,10 +254,10 @@ const char* AimJob::validate() const noexcept {
   if (!finite(pole)) return "pole: not finite";
   if (!finite(offset)) return "offset: not finite";
   if (!(weight >= 0.0 && weight <= 1.0)) return "weight: must be in [0, 1]";
-  const double lf = glm::length(forward), lu = glm::length(up);
+  const double lf = norm(forward), lu = norm(up);
   if (!(lf > 1e-100) || !std::isfinite(lf)) return "forward: zero length";
   if (!(lu > 1e-100) || !std::isfinite(lu)) return "up: zero length";
-  if (!(glm::length(glm::cross(forward / lf, up / lu)) > 1e-6)) return "up: parallel to forward";
+  if (!(norm(glm::cross(forward / lf, up / lu)) > 1e-6)) return "up: parallel to forward";
   if (out_rotation == nullptr) return "out_rotation: null pointer";
   return nullptr;
 }
@@ -263,7 +267,7 @@ void AimJob::run() const {
   const dquat q0 = canonical(glm::normalize(joint_rotation));
   const dvec3 f = glm::normalize(forward), up_l = glm::normalize(up);  // local
   const dvec3 v = target - joint;                                        // model
-  const double dist = glm::length(v);
+  const double dist = norm(v);
   if (!(dist > 1e-100) || dist <= 1e-14 * std::max(max_abs(joint), max_abs(target))) {
     *out_rotation = dquat(1.0, 0.0, 0.0, 0.0);
     if (out_reached) *out_reached = false;
@@ -287,7 +291,7 @@ void AimJob::run() const {
   bool uses_up = normalized_if_above(perpendicular_part(up_l, aim_l), 1e-9, &second_l);
   if (!uses_up) second_l = glm::normalize(perpendicular_part(f, aim_l));
   dvec3 second_m;
-  const double pole_len = glm::length(pole);
+  const double pole_len = norm(pole);
   if (!(uses_up && pole_len > 0.0 &&
         normalized_if_above(perpendicular_part(pole / pole_len, aim_m), 1e-9, &second_m)) &&
       !normalized_if_above(perpendicular_part(q0 * second_l, aim_m), 1e-9, &second_m))

@@ -9,38 +9,11 @@ tests/ui/run_ui_test.sh; exits non-zero on failure.
 
 import os
 import sys
-import tempfile
-import traceback
 
 import bpy
-import numpy as np
 
-OUT = os.environ.get("SKINKIT_UI_OUT") or tempfile.mkdtemp(prefix="skinkit_ui_")
-state = {"step": 0, "shots": {}}
-failures = []
-
-
-def screenshot(name):
-    win = bpy.context.window_manager.windows[0]
-    path = os.path.join(OUT, name + ".png")
-    with bpy.context.temp_override(window=win, screen=win.screen):
-        bpy.ops.screen.screenshot(filepath=path)
-    image = bpy.data.images.load(path)
-    w, h = image.size
-    pixels = np.empty(w * h * 4, dtype=np.float32)
-    image.pixels.foreach_get(pixels)
-    bpy.data.images.remove(image)
-    state["shots"][name] = pixels.reshape(h, w, 4)[..., :3]
-
-
-def view3d():
-    win = bpy.context.window_manager.windows[0]
-    return max((a for a in win.screen.areas if a.type == 'VIEW_3D'), key=lambda a: a.width * a.height)
-
-
-def viewport_pixels(name):
-    area = view3d()
-    return state["shots"][name][area.y:area.y + area.height, area.x:area.x + area.width]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ui_harness import check, screenshot, start, view3d, viewport_pixels, window  # noqa: E402
 
 
 def fraction(name, test):
@@ -56,28 +29,10 @@ def overlay(r, g, b):  # the overlay colour chosen below: pure green
     return (g > 0.35) & (g > 2.0 * r) & (g > 2.0 * b)
 
 
-def check(condition, message):
-    if not condition:
-        failures.append(message)
-        print("FAIL:", message)
-
-
-def step():
-    try:
-        return _step()
-    except Exception:
-        traceback.print_exc()
-        failures.append("exception in the UI script")
-        finish()
-        return None
-
-
-def _step():
-    win = bpy.context.window_manager.windows[0]
+def steps(n):
+    win = window()
     obj = bpy.data.objects["Forearm"]
     scene = bpy.context.scene
-    state["step"] += 1
-    n = state["step"]
     if n == 1:
         for o in bpy.context.view_layer.objects:
             o.select_set(o == obj)
@@ -134,15 +89,7 @@ def _step():
         check(twisted_overlay > 0.005, "the overlay is not drawn: %.4f" % twisted_overlay)
         fig = __import__("skinkit.blender.compare", fromlist=["figures"]).figures.get(obj.name)
         check(fig is not None and fig.max_distance > 0.01, "no live figures in the panel")
-        finish()
     return None
 
 
-def finish():
-    print("screenshots in", OUT)
-    print("%d passed, %d failed" % (0 if failures else 1, 1 if failures else 0))
-    sys.stdout.flush()
-    os._exit(1 if failures else 0)
-
-
-bpy.app.timers.register(step, first_interval=2.0)
+start(steps)

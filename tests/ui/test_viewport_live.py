@@ -11,66 +11,20 @@ of the bind restore the stack and the live deformer.
 
 import os
 import sys
-import tempfile
-import traceback
 
 import bpy
 import numpy as np
 
-OUT = os.environ.get("SKINKIT_UI_OUT") or tempfile.mkdtemp(prefix="skinkit_ui_")
-state = {"step": 0, "draws": 0, "shots": {}}
-failures = []
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ui_harness import changed_fraction, check, screenshot, start, window  # noqa: E402
+
+state = {"draws": 0}
 
 
-def screenshot(name):
-    win = bpy.context.window_manager.windows[0]
-    path = os.path.join(OUT, name + ".png")
-    with bpy.context.temp_override(window=win, screen=win.screen):
-        bpy.ops.screen.screenshot(filepath=path)
-    image = bpy.data.images.load(path)
-    w, h = image.size
-    pixels = np.empty(w * h * 4, dtype=np.float32)
-    image.pixels.foreach_get(pixels)
-    bpy.data.images.remove(image)
-    state["shots"][name] = pixels.reshape(h, w, 4)[..., :3]
-
-
-def viewport_box():
-    """(x0, y0, x1, y1) of the 3D viewport in window pixels (origin bottom-left)."""
-    win = bpy.context.window_manager.windows[0]
-    area = max((a for a in win.screen.areas if a.type == 'VIEW_3D'), key=lambda a: a.width * a.height)
-    return area.x, area.y, area.x + area.width, area.y + area.height
-
-
-def changed_fraction(a, b):
-    x0, y0, x1, y1 = viewport_box()
-    da = state["shots"][a][y0:y1, x0:x1]
-    db = state["shots"][b][y0:y1, x0:x1]
-    return float((np.abs(da - db).max(axis=2) > 0.05).mean())
-
-
-def check(condition, message):
-    if not condition:
-        failures.append(message)
-        print("FAIL:", message)
-
-
-def step():
-    try:
-        return _step()
-    except Exception:
-        traceback.print_exc()
-        failures.append("exception in the UI script")
-        finish()
-        return None
-
-
-def _step():
-    win = bpy.context.window_manager.windows[0]
+def steps(n):
+    win = window()
     obj = bpy.data.objects["Tube"]
     scene = bpy.context.scene
-    state["step"] += 1
-    n = state["step"]
     if n == 1:
         from skinkit.blender import panel
         original = panel.SKINKIT_PT_skinning.draw
@@ -152,15 +106,7 @@ def _step():
         rest = np.empty_like(co)
         obj.data.vertices.foreach_get("co", rest)
         check(np.abs(co - rest).max() > 0.3, "after redo the deformer does not follow the frame")
-        finish()
     return None
 
 
-def finish():
-    print("screenshots in", OUT)
-    print("%d passed, %d failed" % (0 if failures else 1, 1 if failures else 0))
-    sys.stdout.flush()
-    os._exit(1 if failures else 0)
-
-
-bpy.app.timers.register(step, first_interval=2.0)
+start(steps)

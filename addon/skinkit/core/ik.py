@@ -45,7 +45,8 @@ def _floats(value, name):
     a = np.asarray(value)
     if a.dtype.kind in "iu":
         a = a.astype(np.float64)
-    return as_float64(a, name)
+    # (ascontiguousarray makes a scalar (1,): keep its shape.)
+    return as_float64(a, name).reshape(a.shape)
 
 
 def _rows(value, name, width):
