@@ -22,15 +22,19 @@ namespace {
 using glm::dquat;
 using glm::dvec3;
 
-bool finite(const dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const dvec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 bool finite(const dquat& q) {
   return std::isfinite(q.w) && std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z);
 }
 
-// |v| (glm::length compiles to a libm call here; this inlines sqrtsd).
-double norm(const dvec3& v) { return std::sqrt(glm::dot(v, v)); }
-double norm(const dquat& q) { return std::sqrt(glm::dot(q, q)); }
+// Square root of x >= 0, NaN for NaN: the guard lets the compiler use the
+// bare instruction (no errno path, no libm call).
+inline double root_of(double x) { return x >= 0.0 ? std::sqrt(x) : x; }
+inline double norm(const dvec3& v) { return root_of(glm::dot(v, v)); }
+inline double norm(const dquat& q) { return root_of(glm::dot(q, q)); }
 
 double max_abs(const dvec3& v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
@@ -67,7 +71,25 @@ dquat canonical(const dquat& q) { return q.w < 0.0 ? -q : q; }
 dquat frame_rotation(const dvec3& a1, const dvec3& a2, const dvec3& b1, const dvec3& b2) {
   const glm::dmat3 from(a1, a2, glm::cross(a1, a2));  // columns
   const glm::dmat3 to(b1, b2, glm::cross(b1, b2));
-  return canonical(glm::quat_cast(to * glm::transpose(from)));
+  const glm::dmat3 m = to * glm::transpose(from);  // m[column][row]
+  // Shepperd's method: the largest of 4w^2, 4x^2, 4y^2, 4z^2 gives the
+  // accurate square root.
+  const double t = m[0][0] + m[1][1] + m[2][2];
+  dquat q;
+  if (t >= m[0][0] && t >= m[1][1] && t >= m[2][2]) {
+    const double r = root_of(1.0 + t), s = 0.5 / r;
+    q = dquat(0.5 * r, (m[1][2] - m[2][1]) * s, (m[2][0] - m[0][2]) * s, (m[0][1] - m[1][0]) * s);
+  } else if (m[0][0] >= m[1][1] && m[0][0] >= m[2][2]) {
+    const double r = root_of(1.0 + m[0][0] - m[1][1] - m[2][2]), s = 0.5 / r;
+    q = dquat((m[1][2] - m[2][1]) * s, 0.5 * r, (m[0][1] + m[1][0]) * s, (m[2][0] + m[0][2]) * s);
+  } else if (m[1][1] >= m[2][2]) {
+    const double r = root_of(1.0 - m[0][0] + m[1][1] - m[2][2]), s = 0.5 / r;
+    q = dquat((m[2][0] - m[0][2]) * s, (m[0][1] + m[1][0]) * s, 0.5 * r, (m[1][2] + m[2][1]) * s);
+  } else {
+    const double r = root_of(1.0 - m[0][0] - m[1][1] + m[2][2]), s = 0.5 / r;
+    q = dquat((m[0][1] - m[1][0]) * s, (m[2][0] + m[0][2]) * s, (m[1][2] + m[2][1]) * s, 0.5 * r);
+  }
+  return canonical(q);
 }
 
 // Unit v made perpendicular to the unit u (v not parallel to u).
@@ -178,7 +200,7 @@ void TwoBoneIKJob::run() const {
     x = 0.5 * ((a - c) * (a + c) / reach + reach);
     const double f1 = std::max(0.0, reach + c - a), f2 = std::max(0.0, a + c - reach);
     const double f3 = std::max(0.0, a + reach - c), f4 = a + reach + c;
-    h = 0.5 * std::sqrt(f1 * f2 * f3 * f4) / reach;
+    h = 0.5 * root_of(f1 * f2 * f3 * f4) / reach;
   } else {  // equal bones folded onto the root
     x = 0.0;
     h = a;
@@ -281,7 +303,7 @@ void AimJob::run() const {
   const double along = glm::dot(offset, f);
   const dvec3 offset_perp = offset - along * f;
   const double disc = dist * dist - glm::dot(offset_perp, offset_perp);
-  const double root_disc = std::sqrt(std::max(disc, 0.0));
+  const double root_disc = root_of(std::max(disc, 0.0));
   const dvec3 aim_l = glm::normalize(offset_perp + root_disc * f);
   const dvec3 aim_m = v / dist;
 

@@ -7,7 +7,6 @@ Automatic Weights finds it)."""
 import re
 import time
 
-import bpy
 import numpy as np
 
 from .. import core

@@ -12,7 +12,7 @@
 import bpy
 from bpy.app.handlers import persistent
 
-from . import runtime
+from . import ik, runtime
 
 _busy = False
 
@@ -23,9 +23,22 @@ def _run(scene, depsgraph, structure, fast_read=False):
         return  # never re-enter (an update triggered by our own update)
     _busy = True
     try:
-        runtime.update_scene(scene, depsgraph, structure, fast_read)
+        # IK first: it poses the bones that the skinning then reads. The
+        # depsgraph cannot evaluate the new pose from inside its own handler,
+        # so the solved pose matrices are handed to the skinning directly.
+        solved = {}
+        try:
+            solved = ik.update_scene(scene)
+        except Exception:  # a handler must never raise into Blender
+            import traceback
+            traceback.print_exc()
+        runtime.update_scene(scene, depsgraph, structure, fast_read, solved)
     finally:
         _busy = False
+
+
+def run_now(scene):
+    _run(scene, bpy.context.evaluated_depsgraph_get(), structure=False)
 
 
 @persistent

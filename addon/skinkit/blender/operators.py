@@ -148,6 +148,92 @@ class SKINKIT_OT_auto_weights(bpy.types.Operator):
         return {'FINISHED'} if done else {'CANCELLED'}
 
 
+def _armature(context):
+    obj = context.object
+    return obj if obj is not None and obj.type == 'ARMATURE' else None
+
+
+class SKINKIT_OT_ik_chain_add(bpy.types.Operator):
+    """Add a two-bone IK chain (in Pose Mode: from the active bone and its parent)"""
+    bl_idname = "skinkit.ik_chain_add"
+    bl_label = "Add IK Chain"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        return _armature(context) is not None
+
+    def execute(self, context):
+        arm = _armature(context)
+        chains = arm.skinkit.ik_chains
+        chain = chains.add()
+        chain.name = "IK %d" % len(chains)
+        active = getattr(context, "active_pose_bone", None)
+        if active is not None and active.parent is not None:
+            chain.upper, chain.lower = active.parent.name, active.name
+        arm.skinkit.ik_active = len(chains) - 1
+        return {'FINISHED'}
+
+
+class SKINKIT_OT_ik_chain_remove(bpy.types.Operator):
+    """Remove the selected IK chain (the bones keep their current pose)"""
+    bl_idname = "skinkit.ik_chain_remove"
+    bl_label = "Remove IK Chain"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        arm = _armature(context)
+        return arm is not None and 0 <= arm.skinkit.ik_active < len(arm.skinkit.ik_chains)
+
+    def execute(self, context):
+        arm = _armature(context)
+        arm.skinkit.ik_chains.remove(arm.skinkit.ik_active)
+        arm.skinkit.ik_active = max(0, arm.skinkit.ik_active - 1)
+        return {'FINISHED'}
+
+
+class SKINKIT_OT_bake_ik(bpy.types.Operator):
+    """Bake the selected IK chain over a frame range to FK keys on its two bones, keep only the keys needed within the error bound, and turn the chain off"""
+    bl_idname = "skinkit.bake_ik"
+    bl_label = "Bake IK"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    frame_start: bpy.props.IntProperty(name="Start", default=1)
+    frame_end: bpy.props.IntProperty(name="End", default=250)
+    tolerance: bpy.props.FloatProperty(
+        name="Error Bound", default=0.001, min=0.0, precision=5, unit='LENGTH',
+        description="A key is dropped when interpolating its neighbours keeps every joint within "
+                    "this distance (world space) of the baked pose")
+    use_scene_range: bpy.props.BoolProperty(name="Scene Range", default=True)
+
+    @classmethod
+    def poll(cls, context):
+        arm = _armature(context)
+        return arm is not None and 0 <= arm.skinkit.ik_active < len(arm.skinkit.ik_chains)
+
+    def execute(self, context):
+        from . import ik
+        arm = _armature(context)
+        chain = arm.skinkit.ik_chains[arm.skinkit.ik_active]
+        message = ik.chain_error(chain, arm)
+        if message:
+            self.report({'ERROR'}, message)
+            return {'CANCELLED'}
+        scene = context.scene
+        start, end = ((scene.frame_start, scene.frame_end) if self.use_scene_range
+                      else (self.frame_start, self.frame_end))
+        if end < start:
+            self.report({'ERROR'}, "The frame range is empty (%d-%d)" % (start, end))
+            return {'CANCELLED'}
+        wm = context.window_manager
+        frames, kept = ik.bake(arm, chain, start, end, self.tolerance,
+                               progress=wm if wm and wm.windows else None)
+        self.report({'INFO'}, "Baked '%s' over frames %d-%d: kept %d of %d keys per bone"
+                    % (chain.name, start, end, len(kept), len(frames)))
+        return {'FINISHED'}
+
+
 class SKINKIT_OT_compare_select(bpy.types.Operator):
     """Select the vertices where the two compared methods differ most (see them in Edit Mode)"""
     bl_idname = "skinkit.compare_select"
@@ -203,6 +289,7 @@ class SKINKIT_OT_compare_show_heat(bpy.types.Operator):
 
 
 CLASSES = (SKINKIT_OT_bind, SKINKIT_OT_unbind, SKINKIT_OT_rebind, SKINKIT_OT_auto_weights,
+           SKINKIT_OT_ik_chain_add, SKINKIT_OT_ik_chain_remove, SKINKIT_OT_bake_ik,
            SKINKIT_OT_compare_select,
            SKINKIT_OT_compare_show_heat)
 

@@ -122,6 +122,62 @@ class SKINKIT_PT_compare(bpy.types.Panel):
         row.operator("skinkit.compare_show_heat", icon='SHADING_SOLID')
 
 
+class SKINKIT_UL_ik_chains(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname):
+        row = layout.row(align=True)
+        row.prop(item, "enabled", text="")
+        row.prop(item, "name", text="", emboss=False)
+        from . import ik
+        message = ik.status.get((data.id_data.name, item.name))
+        if message:
+            row.label(text="", icon='ERROR')
+
+
+class SKINKIT_PT_ik(bpy.types.Panel):
+    bl_label = "SkinKit IK"
+    bl_idname = "SKINKIT_PT_ik"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "data"
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'ARMATURE'
+
+    def draw(self, context):
+        from . import ik
+        layout = self.layout
+        arm = context.object
+        s = arm.skinkit
+        row = layout.row()
+        row.template_list("SKINKIT_UL_ik_chains", "", s, "ik_chains", s, "ik_active", rows=3)
+        col = row.column(align=True)
+        col.operator("skinkit.ik_chain_add", icon='ADD', text="")
+        col.operator("skinkit.ik_chain_remove", icon='REMOVE', text="")
+        if not (0 <= s.ik_active < len(s.ik_chains)):
+            return
+        chain = s.ik_chains[s.ik_active]
+        col = layout.column()
+        col.prop_search(chain, "upper", arm.pose, "bones")
+        col.prop_search(chain, "lower", arm.pose, "bones")
+        col.prop_search(chain, "end", arm.pose, "bones")
+        col.prop(chain, "target")
+        if chain.target is not None and chain.target.type == 'ARMATURE':
+            col.prop_search(chain, "target_bone", chain.target.pose, "bones")
+        col.prop(chain, "pole")
+        if chain.pole is not None and chain.pole.type == 'ARMATURE':
+            col.prop_search(chain, "pole_bone", chain.pole.pose, "bones")
+        col.prop(chain, "pole_angle")
+        col.prop(chain, "soften")
+        col.prop(chain, "max_stretch")
+        col.prop(chain, "weight")
+        message = ik.status.get((arm.name, chain.name))
+        if message:
+            layout.label(text=message, icon='ERROR' if "out of reach" not in message else 'INFO')
+        layout.operator("skinkit.bake_ik", icon='KEY_HLT')
+
+
 _METHOD_NAMES = {'LBS': "Linear", 'DQS': "Dual Quat", 'BLEND': "Blend", 'COR': "CoR"}
 
 
@@ -146,7 +202,7 @@ def _wrap(text, width):
     return lines
 
 
-CLASSES = (SKINKIT_PT_skinning, SKINKIT_PT_compare)
+CLASSES = (SKINKIT_PT_skinning, SKINKIT_PT_compare, SKINKIT_UL_ik_chains, SKINKIT_PT_ik)
 
 
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

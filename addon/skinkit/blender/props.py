@@ -66,6 +66,46 @@ def _is_armature(self, obj):
     return obj.type == 'ARMATURE'
 
 
+def _ik_changed(self, context):
+    from . import runtime
+    if context is not None and getattr(context, "scene", None) is not None:
+        runtime.request_scene_update(context.scene)
+
+
+def _ik_toggled(self, context):
+    from . import ik
+    ik.forget_fk(self.id_data)  # the pose now is the FK pose to start from
+    _ik_changed(self, context)
+
+
+class SkinKitIKChain(bpy.types.PropertyGroup):
+    """A two-bone IK chain of an armature; `name` labels it."""
+    enabled: BoolProperty(name="Enabled", default=True, update=_ik_toggled)
+    upper: StringProperty(name="Upper", description="The chain's first bone (thigh, upper arm)",
+                          update=_ik_toggled)
+    lower: StringProperty(name="Lower", description="Its child (shin, forearm)", update=_ik_toggled)
+    end: StringProperty(name="End", description="Optional: the bone whose head is the effector "
+                        "(foot, hand); without one, the lower bone's tail", update=_ik_changed)
+    target: PointerProperty(name="Target", type=bpy.types.Object, update=_ik_changed,
+                            description="What the effector reaches for (an object, or a bone of "
+                                        "an armature with Target Bone)")
+    target_bone: StringProperty(name="Target Bone", update=_ik_changed)
+    pole: PointerProperty(name="Pole", type=bpy.types.Object, update=_ik_changed,
+                          description="The knee or elbow points towards it")
+    pole_bone: StringProperty(name="Pole Bone", update=_ik_changed)
+    pole_angle: FloatProperty(name="Pole Angle", default=0.0, subtype='ANGLE', update=_ik_changed,
+                              description="Turns the bend plane about the root-target line")
+    soften: FloatProperty(name="Soften", default=0.0, min=0.0, max=1.0, subtype='FACTOR',
+                          update=_ik_changed,
+                          description="Soft IK: ease in the last part of the reach so the limb "
+                                      "never snaps straight (share of the chain length)")
+    max_stretch: FloatProperty(name="Max Stretch", default=1.0, min=1.0, max=10.0,
+                               update=_ik_changed,
+                               description="Bones may stretch up to this ratio to reach")
+    weight: FloatProperty(name="FK/IK", default=1.0, min=0.0, max=1.0, subtype='FACTOR',
+                          update=_ik_changed, description="0: the FK pose, 1: the IK solution")
+
+
 class SkinKitBone(bpy.types.PropertyGroup):
     """One bound bone; `name` (from PropertyGroup) is the bone and vertex group name."""
 
@@ -118,6 +158,8 @@ class SkinKitSettings(bpy.types.PropertyGroup):
         description="The value shown as the hottest colour (Difference: a distance; Stress: "
                     "a relative area change)", update=_method_changed)
     compare_object: PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
+    ik_chains: CollectionProperty(type=SkinKitIKChain)
+    ik_active: IntProperty(options={'HIDDEN'})
     cor_key: StringProperty(options={'HIDDEN'},
                             description="Hash of the inputs of the cached COR centers")
     cor_fallbacks: IntProperty(options={'HIDDEN'})
@@ -141,7 +183,7 @@ class SkinKitSettings(bpy.types.PropertyGroup):
                              description="Hash of the mesh topology at bind time")
 
 
-CLASSES = (SkinKitBone, SkinKitSettings)
+CLASSES = (SkinKitIKChain, SkinKitBone, SkinKitSettings)
 
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)

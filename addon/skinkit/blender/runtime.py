@@ -146,7 +146,7 @@ def _to_rest(obj, cache, depsgraph):
     _rested[obj.name] = key
 
 
-def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False):
+def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False, solved=None):
     """Deforms obj for the current pose if anything it depends on changed.
     structure: also check the armature's bones (names, rest matrices, Deform,
     B-Bone segments) against the binding; off on plain frame changes, which
@@ -177,7 +177,7 @@ def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False):
             _report(obj, cache.failure)
             _to_rest(obj, cache, depsgraph)
             return
-        _deform(obj, cache, depsgraph, scene or bpy.context.scene, structure)
+        _deform(obj, cache, depsgraph, scene or bpy.context.scene, structure, solved)
     except BindError as e:
         _report(obj, str(e))
         _to_rest(obj, cache, depsgraph)
@@ -196,7 +196,7 @@ def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False):
             traceback.print_exc()
 
 
-def _deform(obj, cache, depsgraph, scene, structure):
+def _deform(obj, cache, depsgraph, scene, structure, solved=None):
     s = obj.skinkit
     mesh = obj.data
     if binding.topology_counts(mesh) != cache.counts:
@@ -215,7 +215,7 @@ def _deform(obj, cache, depsgraph, scene, structure):
     source = cache.source
     if structure:
         source.check_bones()
-    inputs = source.frame_inputs(depsgraph)
+    inputs = source.frame_inputs(depsgraph, (solved or {}).get(arm_obj.name))
     pose, to_armature, shape_state = inputs
     mode = dqs_scale_mode(s)
     comparing = s.compare and s.compare_object is not None
@@ -246,13 +246,15 @@ def bound_objects(scene):
     return [o for o in scene.objects if o.type == 'MESH' and o.skinkit.bound]
 
 
-def update_scene(scene, depsgraph, structure=True, fast_read=False):
+def update_scene(scene, depsgraph, structure=True, fast_read=False, solved=None):
+    """Deforms every bound object of scene. solved: {armature name: {bone:
+    pose matrix}} just written by IK, which the depsgraph has not evaluated."""
     if suspended:
         return
     seen = set()
     for obj in bound_objects(scene):
         seen.add(obj.name)
-        update_object(obj, depsgraph, scene, structure, fast_read)
+        update_object(obj, depsgraph, scene, structure, fast_read, solved)
     for name in [n for n in _caches if n not in seen]:  # renamed, unbound or deleted
         cache = _caches.pop(name)
         cache.close()
@@ -267,3 +269,9 @@ def request_update(obj):
     if scene is None:
         return
     update_object(obj, context.evaluated_depsgraph_get(), scene)
+
+
+def request_scene_update(scene):
+    """Re-solves IK and deforms every bound object now (a setting changed)."""
+    from . import handlers
+    handlers.run_now(scene)

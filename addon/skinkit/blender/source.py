@@ -150,13 +150,20 @@ class DeformSource:
             return
         self._lookup_pose_bones()
 
-    def frame_inputs(self, depsgraph):
+    def frame_inputs(self, depsgraph, solved=None):
         """This frame's (slot pose (S,4,4), object_to_armature (4,4), shape-key
-        state or None): everything the deformation depends on."""
+        state or None): everything the deformation depends on. solved:
+        {bone name: pose matrix} that replace the evaluated ones (IK just
+        wrote them)."""
         arm_eval = self.armature.evaluated_get(depsgraph)
         arm_eval.pose.bones.foreach_get("matrix", self.pose_buffer)
         # foreach_get yields column-major matrices: transpose to row-major.
         bone_pose = self.pose_buffer.reshape(-1, 4, 4).transpose(0, 2, 1)[self.pose_index]
+        if solved:
+            bone_pose = bone_pose.copy()
+            for slot, name in enumerate(self.bone_names):
+                if name in solved:
+                    bone_pose[slot] = np.array(solved[name], dtype=np.float32)
         pose = self.slots.pose_matrices(arm_eval, bone_pose.astype(np.float64))
         to_armature = object_to_armature(self.obj.evaluated_get(depsgraph), arm_eval)
         self._refresh_shape_keys()

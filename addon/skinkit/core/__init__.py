@@ -16,9 +16,10 @@ from .. import native
 from .arrays import as_int32, as_matrices
 from .skin import DQS_SCALE_MODES, METHODS, Skin
 from .auto_weights import auto_weights
+from .ik import aim, two_bone_ik
 
 __all__ = ["Skin", "METHODS", "DQS_SCALE_MODES", "deform", "lbs", "dqs", "blend", "cor",
-           "cor_centers", "auto_weights", "local_to_model", "skinning_matrices", "configure",
+           "cor_centers", "auto_weights", "two_bone_ik", "aim", "local_to_model", "skinning_matrices", "configure",
            "runtime_info"]
 
 

@@ -66,7 +66,11 @@ struct TwoBoneIKJob {
   double twist = 0.0;        // radians, right-handed about root->target
   double soften = 0.0;       // [0, 1]: fraction of L over which soft IK eases
   double max_stretch = 1.0;  // >= 1: largest bone length ratio (1: rigid)
-  double weight = 1.0;       // [0, 1]: 0 = input (FK) pose, 1 = full IK
+  // [0, 1]: 0 = the input (FK) pose exactly, 1 = full IK. In between, each
+  // joint's own correction (the root's, then the knee's relative to it) is
+  // slerped from identity and the stretch lerped from 1, as an FK/IK blend
+  // of local rotations does; the positions follow from them.
+  double weight = 1.0;
 
   // --- Outputs, caller-owned. out_mid and out_end are required. ---
   glm::dvec3* out_mid = nullptr;  // solved mid joint, model space
