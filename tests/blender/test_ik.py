@@ -49,11 +49,11 @@ def place(target, point):
     bpy.context.view_layer.update()
 
 
-def random_targets(count, seed=1):
+def random_targets(count, seed=1, reach=(0.3, 1.95)):
     rng = np.random.default_rng(seed)
     d = rng.normal(size=(count, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    r = rng.uniform(0.3, 1.95, size=count)  # the chain is 2 long
+    r = rng.uniform(*reach, size=count)  # the chain is 2 long
     return d * r[:, None]
 
 
@@ -122,7 +122,9 @@ def test_exact_where_blenders_ik_constraint_leaves_a_residual_same_bend_side():
         pb.matrix_basis.identity()
     ik.forget_fk(arm)
     # Find the pole angle for which Blender's constraint bends towards the pole.
-    targets = random_targets(200, seed=3)
+    # Anywhere in reach, and near full extension where iterative IK converges slowest.
+    targets = np.concatenate([random_targets(200, seed=3),
+                              random_targets(50, seed=4, reach=(1.95, 1.999))])
     best = None
     for angle in (0.0, math.pi / 2, -math.pi / 2, math.pi):
         rig = blender_constraint_rig(arm, target, pole, angle)
@@ -151,6 +153,9 @@ def test_exact_where_blenders_ik_constraint_leaves_a_residual_same_bend_side():
              len(targets)))
     assert ours.max() < 1e-5 * 2.0
     assert theirs.max() > ours.max()
+    near = slice(200, None)
+    print("near full extension: SkinKit max %.2e, Blender max %.2e"
+          % (ours[near].max(), theirs[near].max()))
     assert same_side >= 0.97 * len(targets)
 
 
