@@ -30,6 +30,7 @@ add_library(skinkit_core STATIC
   cpp/src/cor.cpp
   cpp/src/ik.cpp
   cpp/src/auto_weights.cpp
+  cpp/src/deltas.cpp
   cpp/src/bound_skin.cpp)
 target_include_directories(skinkit_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_link_libraries(skinkit_core PUBLIC glm::glm PRIVATE Eigen3::Eigen)

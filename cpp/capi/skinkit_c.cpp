@@ -3,6 +3,7 @@
 #include "skinkit_c.h"
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <new>
 #include <string>
@@ -13,6 +14,7 @@
 #include "skinkit/auto_weights.hpp"
 #include "skinkit/bound_skin.hpp"
 #include "skinkit/cor.hpp"
+#include "skinkit/deltas.hpp"
 #include "skinkit/error.hpp"
 #include "skinkit/parallel.hpp"
 #include "skinkit/skeleton.hpp"
@@ -209,6 +211,42 @@ int32_t skinkit_auto_weights(int32_t num_vertices, const float* positions, int32
                                  r.visibility_ignored};
       std::copy(values, values + 7, out_report);
     }
+  });
+}
+
+int32_t skinkit_skin_vertex_matrices(skinkit_skin* skin, int32_t method, int32_t num_bones,
+                                     const double* pose_matrices, const double* object_to_skeleton,
+                                     const double* skeleton_to_object, uint32_t flags,
+                                     float* out_matrices) {
+  return guarded([&] {
+    require(skin != nullptr, "skin: null handle");
+    require((flags & ~static_cast<uint32_t>(SKINKIT_DQS_SCALE_PIVOT)) == 0, "flags: unknown bits");
+    require(skin->skin.num_vertices() == 0 || out_matrices != nullptr,
+            "out_matrices: null pointer");
+    skinkit::DeformDesc desc;
+    desc.method = static_cast<skinkit::Method>(method);
+    desc.num_bones = num_bones;
+    desc.pose_matrices = pose_matrices;
+    desc.object_to_skeleton = object_to_skeleton;
+    desc.skeleton_to_object = skeleton_to_object;
+    desc.dqs_scale = (flags & SKINKIT_DQS_SCALE_PIVOT) ? skinkit::DqsScale::kPivot
+                                                       : skinkit::DqsScale::kTwoPhase;
+    desc.out_matrices = out_matrices;
+    desc.threads = g_threads.load();
+    skin->skin.deform(desc);
+  });
+}
+
+int32_t skinkit_apply_deltas(int32_t count, int32_t num_vertices, const float* deltas,
+                             const float* weights, const float* base, float* out) {
+  return guarded([&] {
+    require(count >= 0 && num_vertices >= 0, "deltas: negative count");
+    if (num_vertices == 0) return;
+    require(base && out && (count == 0 || (deltas && weights)), "deltas: null pointer");
+    for (int32_t c = 0; c < count; ++c)
+      require(std::isfinite(weights[c]), "weights: not finite");
+    skinkit::apply_deltas(count, 3 * static_cast<int64_t>(num_vertices), deltas, weights, base, out,
+                          g_threads.load());
   });
 }
 

@@ -155,6 +155,22 @@ SKINKIT_API int32_t skinkit_auto_weights(int32_t num_vertices, const float* posi
                                          int32_t smoothing, uint32_t flags, int32_t* out_bones,
                                          float* out_weights, int32_t* out_report);
 
+/* Each vertex's map for this pose (what skinkit_skin_deform applies to its
+ * rest position), as #V by 12 floats, row-major 3x4 (rest object space ->
+ * deformed object space). Same arguments as skinkit_skin_deform; flags may
+ * hold SKINKIT_DQS_SCALE_PIVOT. For inverting the skinning (correctives). */
+SKINKIT_API int32_t skinkit_skin_vertex_matrices(skinkit_skin* skin, int32_t method,
+                                                 int32_t num_bones, const double* pose_matrices,
+                                                 const double* object_to_skeleton,
+                                                 const double* skeleton_to_object,
+                                                 uint32_t flags, float* out_matrices);
+
+/* out = base + sum_c weights[c] * deltas[c]: count deltas of num_vertices by
+ * 3 floats each, contiguous (C by V by 3); base and out V by 3 (may be the
+ * same buffer). The correctives' bind-space offsets, per frame. */
+SKINKIT_API int32_t skinkit_apply_deltas(int32_t count, int32_t num_vertices, const float* deltas,
+                                         const float* weights, const float* base, float* out);
+
 /* Threads for deform (<= 0: all cores, or the SKINKIT_THREADS environment
  * variable) and instruction set (-1: the best this CPU has; 0 scalar
  * baseline, 1 AVX2, 2 AVX-512; refused if the CPU lacks it). Process-wide. */

@@ -144,7 +144,7 @@ void BoundSkin::deform(const DeformDesc& desc) {
     throw InvalidArgument("pose_matrices: the skin is bound to " + std::to_string(num_bones_) +
                           " bones, got " + std::to_string(desc.num_bones));
   if (num_bones_ > 0 && !desc.pose_matrices) throw InvalidArgument("pose_matrices: null pointer");
-  if (num_vertices_ > 0 && !desc.out_positions)
+  if (num_vertices_ > 0 && !desc.out_positions && !desc.out_matrices)
     throw InvalidArgument("out_positions: null pointer");
   if (desc.out_normals && rest_normals_.empty())
     throw InvalidArgument("out_normals: the skin was bound without rest normals");
@@ -243,6 +243,13 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.out_normals = desc.out_normals;
   job.out_tangents = desc.out_tangents;
 
+  if (desc.out_matrices) {
+    job.out_matrices = desc.out_matrices;
+    const SkinningJob* j = &job;
+    parallel_for(num_vertices_, 16384, desc.threads,
+                 [j](int64_t begin, int64_t end) { run_vertex_matrices(*j, begin, end); });
+    return;
+  }
   struct Task {
     const SkinningJob* job;
     Isa isa;

@@ -57,6 +57,10 @@ Isa best_isa() {
   return best;
 }
 
+void run_vertex_matrices(const SkinningJob& job, int64_t begin, int64_t end) {
+  isa_scalar::run_vertex_matrices(job, begin, end);
+}
+
 void run_skinning(const SkinningJob& job, int64_t begin, int64_t end, Isa isa) {
   switch (isa) {
     case Isa::kAvx512: return isa_avx512::run(job, begin, end);

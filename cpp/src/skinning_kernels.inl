@@ -508,9 +508,39 @@ void run_kernel(const SkinningJob& job, int64_t begin, int64_t end) {
   }
 }
 
+// Each vertex's map as a row-major 3x4 (for inverting the skinning: the
+// pose-space correctives), instead of the deformed positions.
+template <Kernel kKernel>
+void run_matrices(const SkinningJob& job, int64_t begin, int64_t end) {
+  const int32_t k = job.influences_per_vertex;
+  for (int64_t v = begin; v < end; ++v) {
+    const int32_t* bones = job.bones + static_cast<size_t>(v) * k;
+    const float* weights = job.weights + static_cast<size_t>(v) * k;
+    const Mat m = vertex_matrix<kKernel>(job, v, bones, weights, k);
+    float* out = job.out_matrices + 12 * static_cast<size_t>(v);
+    const v4* cols[4] = {&m.c0, &m.c1, &m.c2, &m.c3};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) out[4 * r + c] = (*cols[c])[r];
+  }
+}
+
 #undef SK_INLINE
 
 }  // namespace
+
+void run_vertex_matrices(const SkinningJob& job, int64_t begin, int64_t end) {
+  switch (job.kernel) {
+    case Kernel::kLBS: return run_matrices<Kernel::kLBS>(job, begin, end);
+    case Kernel::kDQSRigid: return run_matrices<Kernel::kDQSRigid>(job, begin, end);
+    case Kernel::kDQSScaled: return run_matrices<Kernel::kDQSScaled>(job, begin, end);
+    case Kernel::kDQSPivot: return run_matrices<Kernel::kDQSPivot>(job, begin, end);
+    case Kernel::kCORRigid: return run_matrices<Kernel::kCORRigid>(job, begin, end);
+    case Kernel::kCORScaled: return run_matrices<Kernel::kCORScaled>(job, begin, end);
+    case Kernel::kBlendRigid: return run_matrices<Kernel::kBlendRigid>(job, begin, end);
+    case Kernel::kBlendScaled: return run_matrices<Kernel::kBlendScaled>(job, begin, end);
+    case Kernel::kBlendPivot: return run_matrices<Kernel::kBlendPivot>(job, begin, end);
+  }
+}
 
 void run(const SkinningJob& job, int64_t begin, int64_t end) {
   switch (job.kernel) {

@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Everything of SkinKit that uses bpy."""
 
-from . import compare, handlers, operators, panel, props
+from . import compare, corrective_ops, handlers, operators, panel, props
 
-_MODULES = (props, operators, panel, handlers, compare)
+_MODULES = (props, operators, corrective_ops, panel, handlers, compare)
 
 
 def register():

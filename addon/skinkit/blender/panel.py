@@ -122,6 +122,52 @@ class SKINKIT_PT_compare(bpy.types.Panel):
         row.operator("skinkit.compare_show_heat", icon='SHADING_SOLID')
 
 
+class SKINKIT_UL_correctives(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname):
+        row = layout.row(align=True)
+        row.prop(item, "name", text="", emboss=False)
+        row.prop(item, "mute", text="", icon='HIDE_ON' if item.mute else 'HIDE_OFF', emboss=False)
+
+
+class SKINKIT_PT_correctives(bpy.types.Panel):
+    bl_label = "Correctives"
+    bl_idname = "SKINKIT_PT_correctives"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "modifier"
+    bl_parent_id = "SKINKIT_PT_skinning"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH' and obj.skinkit.bound
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.object
+        s = obj.skinkit
+        row = layout.row()
+        row.template_list("SKINKIT_UL_correctives", "", s, "correctives", s, "corrective_active",
+                          rows=3)
+        col = row.column(align=True)
+        col.operator("skinkit.corrective_remove", icon='REMOVE', text="")
+        col.operator("skinkit.corrective_mirror", icon='MOD_MIRROR', text="")
+        row = layout.row(align=True)
+        if s.corrective_sculpt is None:
+            row.operator("skinkit.corrective_sculpt", icon='SCULPTMODE_HLT', text="Sculpt for Pose")
+            row.operator("skinkit.corrective_edit", icon='GREASEPENCIL', text="Edit")
+        else:
+            row.operator("skinkit.corrective_apply", icon='CHECKMARK')
+        if 0 <= s.corrective_active < len(s.correctives):
+            c = s.correctives[s.corrective_active]
+            col = layout.column()
+            col.prop(c, "kernel")
+            col.prop(c, "radius")
+            col.prop(c, "reader")
+            col.label(text="Drivers: " + ", ".join(d.name for d in c.drivers))
+
+
 class SKINKIT_UL_ik_chains(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname):
         row = layout.row(align=True)
@@ -202,7 +248,8 @@ def _wrap(text, width):
     return lines
 
 
-CLASSES = (SKINKIT_PT_skinning, SKINKIT_PT_compare, SKINKIT_UL_ik_chains, SKINKIT_PT_ik)
+CLASSES = (SKINKIT_PT_skinning, SKINKIT_PT_compare, SKINKIT_UL_correctives, SKINKIT_PT_correctives,
+           SKINKIT_UL_ik_chains, SKINKIT_PT_ik)
 
 
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

@@ -106,6 +106,38 @@ class SkinKitIKChain(bpy.types.PropertyGroup):
                           update=_ik_changed, description="0: the FK pose, 1: the IK solution")
 
 
+KERNEL_ITEMS = [
+    ('GAUSSIAN', "Gaussian", "exp(-(d/r)^2): local, smooth"),
+    ('THIN_PLATE', "Thin Plate", "d^2 log d: smooth, global"),
+    ('MULTIQUADRIC', "Multiquadric", "sqrt(1 + (d/r)^2)"),
+    ('LINEAR', "Linear", "d: the simplest, creased at the samples"),
+]
+READER_ITEMS = [
+    ('BOTH', "Rotation", "The drivers' whole local rotation"),
+    ('SWING', "Swing", "Only where the bones point (twist about the bone ignored)"),
+    ('TWIST', "Twist", "Only the twist about each bone's length"),
+]
+
+
+class SkinKitCorrectiveDriver(bpy.types.PropertyGroup):
+    """A driver bone (`name`) and its local rotation at the corrective's pose."""
+    rotation: FloatVectorProperty(name="Rotation", size=4, default=(1.0, 0.0, 0.0, 0.0),
+                                  subtype='QUATERNION', update=_method_changed)
+
+
+class SkinKitCorrective(bpy.types.PropertyGroup):
+    """A pose-space corrective; its delta is the shape key 'SkinKit: <name>'."""
+    mute: BoolProperty(name="Mute", default=False, update=_method_changed)
+    drivers: CollectionProperty(type=SkinKitCorrectiveDriver)
+    kernel: EnumProperty(name="Kernel", items=KERNEL_ITEMS, default='GAUSSIAN',
+                         update=_method_changed)
+    radius: FloatProperty(name="Radius", default=0.0, min=0.0, subtype='ANGLE',
+                          update=_method_changed,
+                          description="Kernel width in rotation angle; 0: from the samples")
+    reader: EnumProperty(name="Reader", items=READER_ITEMS, default='BOTH',
+                         update=_method_changed)
+
+
 class SkinKitBone(bpy.types.PropertyGroup):
     """One bound bone; `name` (from PropertyGroup) is the bone and vertex group name."""
 
@@ -158,6 +190,14 @@ class SkinKitSettings(bpy.types.PropertyGroup):
         description="The value shown as the hottest colour (Difference: a distance; Stress: "
                     "a relative area change)", update=_method_changed)
     compare_object: PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
+    correctives: CollectionProperty(type=SkinKitCorrective)
+    corrective_active: IntProperty(options={'HIDDEN'})
+    corrective_revision: IntProperty(options={'HIDDEN'},
+                                     description="Bumped when a corrective's shape key is written")
+    corrective_sculpt: PointerProperty(type=bpy.types.Object, options={'HIDDEN'},
+                                       description="The posed copy being sculpted")
+    corrective_editing: StringProperty(options={'HIDDEN'},
+                                       description="The corrective the sculpt replaces")
     ik_chains: CollectionProperty(type=SkinKitIKChain)
     ik_active: IntProperty(options={'HIDDEN'})
     cor_key: StringProperty(options={'HIDDEN'},
@@ -183,7 +223,8 @@ class SkinKitSettings(bpy.types.PropertyGroup):
                              description="Hash of the mesh topology at bind time")
 
 
-CLASSES = (SkinKitIKChain, SkinKitBone, SkinKitSettings)
+CLASSES = (SkinKitCorrectiveDriver, SkinKitCorrective, SkinKitIKChain, SkinKitBone,
+           SkinKitSettings)
 
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)

@@ -222,8 +222,10 @@ def _deform(obj, cache, depsgraph, scene, structure, solved=None):
     compared = ((s.compare_method, s.compare_heat, s.compare_auto_range, s.compare_range,
                  s.compare_style, s.compare_side_by_side)
                 if comparing else None)
+    weights = source.corrective_weights
     state = (s.method, s.blend_group, mode, compared, pose.tobytes(), to_armature.tobytes(),
-             None if shape_state is None else (shape_state[0].tobytes(), shape_state[1]))
+             None if shape_state is None else (shape_state[0].tobytes(), shape_state[1]),
+             s.corrective_revision, None if weights is None else weights.tobytes())
     attr = mesh.attributes.get(binding.ATTRIBUTE)
     if state == cache.last_state and attr is not None:
         return
@@ -275,3 +277,16 @@ def request_scene_update(scene):
     """Re-solves IK and deforms every bound object now (a setting changed)."""
     from . import handlers
     handlers.run_now(scene)
+
+
+def live_source(obj):
+    """The DeformSource the live deformer uses for obj, built if needed;
+    raises BindError when obj cannot be deformed now."""
+    scene = bpy.context.scene
+    update_object(obj, bpy.context.evaluated_depsgraph_get(), scene)
+    cache = _caches.get(obj.name)
+    if cache is None or cache.source is None:
+        raise BindError(status(obj) or "'%s' is not bound" % obj.name)
+    if cache.failure:
+        raise BindError(cache.failure)
+    return cache.source

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import core, native
 from .bone_slots import BoneSlots
-from . import shape_keys
+from . import correctives, shape_keys
 from .shape_keys import ShapeKeyRest
 from .weights import WeightError, dense_weights, read_influences
 
@@ -73,6 +73,8 @@ class DeformSource:
         self.blend_factors = None    # (V,) float32
         self.centers = None          # (V,3) float32
         self.center_fallbacks = 0
+        self.correctives = None      # correctives.Correctives, refreshed per frame
+        self.corrective_weights = None
         self.rest = rest_positions(obj.data)
         try:
             self.influences = read_influences(obj, self.bone_names, by_nodes=fast_read)
@@ -168,6 +170,9 @@ class DeformSource:
         to_armature = object_to_armature(self.obj.evaluated_get(depsgraph), arm_eval)
         self._refresh_shape_keys()
         shape_state = self.shape.state(self.obj, depsgraph) if self.shape is not None else None
+        self.correctives = correctives.current(self.obj, self.correctives)
+        self.corrective_weights = (None if self.correctives is None or self.correctives.empty
+                                   else self.correctives.weights(arm_eval.pose.bones))
         if self.slots.has_bbones:
             # The split follows the mesh: its place relative to the armature, and
             # its shape keys where they move B-Bone vertices.
@@ -235,10 +240,29 @@ class DeformSource:
             from_armature = np.linalg.inv(to_armature)
         except np.linalg.LinAlgError:
             raise BindError("'%s' or its armature has a zero scale" % self.obj.name) from None
-        rest = self.shape.rest(shape_state) if shape_state is not None else None
+        rest = self.frame_rest(shape_state)
         self.skin.deform(method, pose, to_armature, from_armature, out=out, rest_positions=rest,
                          dqs_scale=dqs_scale)
         return out
+
+    def frame_rest(self, shape_state, without=()):
+        """This frame's undeformed shape: the rest positions after shape keys
+        and correctives (leaving out the correctives named in `without`), or
+        None when that is the bound rest shape."""
+        rest = self.shape.rest(shape_state) if shape_state is not None else None
+        w = self.corrective_weights
+        if w is not None:
+            if without:
+                w = np.array([0.0 if n in without else x
+                              for n, x in zip(self.correctives.names, w)])
+            rest = self.correctives.apply(self.rest if rest is None else rest, w)
+        return rest
+
+    def vertex_matrices(self, method, inputs, dqs_scale="two_phase"):
+        """(V,3,4): each vertex's skinning map at the pose of inputs."""
+        pose, to_armature, _ = inputs
+        return self.skin.vertex_matrices(method, pose, to_armature, np.linalg.inv(to_armature),
+                                         dqs_scale=dqs_scale)
 
     def close(self):
         if self.skin is not None:

@@ -173,6 +173,23 @@ class Skin:
         extra = ([n_out] if normals else []) + ([t_out] if tangents is not None else [])
         return tuple([out] + extra) if extra else out
 
+    def vertex_matrices(self, method, pose_matrices, object_to_skeleton=None,
+                        skeleton_to_object=None, dqs_scale="two_phase"):
+        """(V,3,4) float32: the affine map each vertex's rest position goes
+        through at this pose (rest object space -> deformed object space), for
+        inverting the skinning."""
+        self._require_open()
+        code = method_code(method)
+        pose = as_matrices(pose_matrices, "pose_matrices", self.num_bones)
+        pre = as_matrix(object_to_skeleton, "object_to_skeleton")
+        post = as_matrix(skeleton_to_object, "skeleton_to_object")
+        out = np.empty((self.num_vertices, 3, 4), dtype=np.float32)
+        flags = native.DQS_SCALE_PIVOT if dqs_scale == "pivot" else 0
+        native.check(self._lib.skinkit_skin_vertex_matrices(
+            self._handle, code, self.num_bones, native.f64(pose), native.f64(pre),
+            native.f64(post), flags, native.f32(out)))
+        return out
+
     def _output(self, array, name):
         if array is None:
             return np.empty((self.num_vertices, 3), dtype=np.float32)

@@ -56,6 +56,10 @@ _SIGNATURES = {
     "skinkit_skin_deform": (_c_int32, [
         _p_skin, _c_int32, _c_int32, _p_double, _p_double, _p_double, _p_float,
         ctypes.c_uint32, _p_float, _p_float, _p_float, _p_float]),
+    "skinkit_skin_vertex_matrices": (_c_int32, [
+        _p_skin, _c_int32, _c_int32, _p_double, _p_double, _p_double, ctypes.c_uint32, _p_float]),
+    "skinkit_apply_deltas": (_c_int32, [_c_int32, _c_int32, _p_float, _p_float, _p_float,
+                                        _p_float]),
     "skinkit_configure": (_c_int32, [_c_int32, _c_int32]),
     "skinkit_runtime_info": (_c_int32, [_p_int32, _p_int32]),
     "skinkit_local_to_model": (_c_int32, [_c_int32, _p_int32, _p_double, _p_double]),

@@ -51,6 +51,9 @@ struct DeformDesc {
   float* out_normals = nullptr;          // #V by 3 or null; needs rest normals
   const float* rest_tangents = nullptr;  // #V by 3 or null, rest object space
   float* out_tangents = nullptr;         // #V by 3 or null; needs rest_tangents
+  // Instead of deforming: #V by 12, each vertex's map (rest object space ->
+  // deformed object space) as a row-major 3x4; out_positions may then be null.
+  float* out_matrices = nullptr;
   int32_t threads = 0;                   // <= 0: default_thread_count()
   int32_t isa = -1;                      // an Isa, or -1 for best_isa()
 };

@@ -91,6 +91,8 @@ struct SkinningJob {
   float* out_positions = nullptr;     // #V by 3
   float* out_normals = nullptr;       // #V by 3 or null (needs rest_normals)
   float* out_tangents = nullptr;      // #V by 3 or null (needs rest_tangents)
+  // run_vertex_matrices only: #V by 12, each vertex's map as a row-major 3x4.
+  float* out_matrices = nullptr;
 };
 
 // Instruction sets the kernels are compiled for; the best one the CPU has is
@@ -107,5 +109,9 @@ const char* isa_name(Isa isa);
 // must be supported). Preconditions are the caller's (BoundSkin checks them
 // at bind time); the loop neither validates nor branches per vertex.
 void run_skinning(const SkinningJob& job, int64_t begin, int64_t end, Isa isa);
+
+// Writes job.out_matrices for vertices [begin, end): the map each vertex's
+// rest position goes through (baseline instruction set; not per frame).
+void run_vertex_matrices(const SkinningJob& job, int64_t begin, int64_t end);
 
 }  // namespace skinkit

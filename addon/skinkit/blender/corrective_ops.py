@@ -1,0 +1,331 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Operators of the corrective workflow: pose the rig, Sculpt (a posed copy
+to sculpt on), Apply (the copy becomes a corrective, inverted through the
+skinning in use), Edit (back to a corrective's pose to sculpt it again),
+Mirror, Remove; and skinkit.add_corrective for scripts."""
+
+import re
+
+import bpy
+import numpy as np
+
+from ..core import psd
+from . import correctives, runtime
+from .source import BindError, dqs_scale_mode
+
+
+def _bound_mesh(context):
+    obj = context.object
+    if obj is not None and obj.type == 'MESH' and obj.skinkit.bound:
+        return obj
+    # While sculpting the copy, the copy is active: its source mesh.
+    for o in context.scene.objects:
+        if o.type == 'MESH' and o.skinkit.bound and o.skinkit.corrective_sculpt == obj and obj:
+            return o
+    return None
+
+
+def _positions_in(obj, other):
+    """other's vertex positions in obj's object space, float64."""
+    co = np.empty(len(other.data.vertices) * 3, dtype=np.float32)
+    other.data.vertices.foreach_get("co", co)
+    m = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64)) @ \
+        np.array(other.matrix_world, dtype=np.float64)
+    return co.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
+
+
+def add_corrective(obj, target, name, drivers=None):
+    """Makes (or replaces) corrective `name` so that, at the current pose,
+    obj deformed by its current method equals target's positions."""
+    s = obj.skinkit
+    arm = s.armature
+    if arm is None:
+        raise BindError("The armature of '%s' is missing" % obj.name)
+    if target.type != 'MESH' or len(target.data.vertices) != len(obj.data.vertices):
+        raise BindError("'%s' must be a mesh with the %d vertices of '%s'"
+                        % (target.name, len(obj.data.vertices), obj.name))
+    drivers = drivers or correctives.posed_bones(arm)
+    if not drivers:
+        raise BindError("The rig is at rest: pose the bones the corrective is for first")
+    missing = [n for n in drivers if n not in arm.pose.bones]
+    if missing:
+        raise BindError("Driver bone '%s' is not in '%s'" % (missing[0], arm.name))
+    goal = _positions_in(obj, target)
+    if not np.isfinite(goal).all():
+        raise BindError("'%s' has non-finite vertex positions" % target.name)
+    # The entry and a zero delta first, so the weights include it.
+    entry = s.correctives.get(name)
+    if entry is None:
+        entry = s.correctives.add()
+        entry.name = name
+    entry.drivers.clear()
+    for bone in drivers:
+        d = entry.drivers.add()
+        d.name = bone
+        d.rotation = correctives.local_rotation(arm.pose.bones[bone])
+    mesh = obj.data
+    if mesh.shape_keys is None:
+        obj.shape_key_add(name="Basis", from_mix=False)
+    key = mesh.shape_keys.key_blocks.get(correctives.key_name(name))
+    if key is None:
+        key = obj.shape_key_add(name=correctives.key_name(name), from_mix=False)
+    key.mute = True  # SkinKit applies it, weighted, before skinning
+    basis = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertices.foreach_get("co", basis)
+    key.data.foreach_set("co", basis)
+    correctives.changed(obj)
+    source = runtime.live_source(obj)
+    inputs = source.frame_inputs(bpy.context.evaluated_depsgraph_get())
+    index = source.correctives.names.index(name)
+    weight = float(source.corrective_weights[index])
+    if weight < 1e-3:
+        raise BindError("Corrective '%s' has no weight at its own pose" % name)
+    base = source.frame_rest(inputs[2], without={name})
+    base = source.rest if base is None else base
+    matrices = source.vertex_matrices(s.method, inputs, dqs_scale_mode(s))
+    delta = psd.invert(matrices, goal, base) / weight
+    key.data.foreach_set("co", (basis.reshape(-1, 3) + delta).reshape(-1))
+    correctives.changed(obj)
+    runtime.request_update(obj)
+    return entry
+
+
+def _unique_name(obj, base):
+    names = {c.name for c in obj.skinkit.correctives}
+    if base not in names:
+        return base
+    i = 2
+    while "%s.%03d" % (base, i) in names:
+        i += 1
+    return "%s.%03d" % (base, i)
+
+
+class SKINKIT_OT_add_corrective(bpy.types.Operator):
+    """Make a corrective for the current pose from a mesh with the same vertices whose positions are the wanted posed shape"""
+    bl_idname = "skinkit.add_corrective"
+    bl_label = "Add Corrective"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    target_object: bpy.props.StringProperty(name="Target", description="The sculpted posed shape")
+    name: bpy.props.StringProperty(name="Name", default="")
+    drivers: bpy.props.StringProperty(
+        name="Drivers", default="",
+        description="Comma-separated driver bones (default: the bones posed away from rest)")
+
+    @classmethod
+    def poll(cls, context):
+        return _bound_mesh(context) is not None
+
+    def execute(self, context):
+        obj = _bound_mesh(context)
+        target = bpy.data.objects.get(self.target_object)
+        if target is None:
+            self.report({'ERROR'}, "No object named '%s'" % self.target_object)
+            return {'CANCELLED'}
+        drivers = [d.strip() for d in self.drivers.split(",") if d.strip()] or None
+        name = self.name or _unique_name(obj, "Corrective")
+        try:
+            add_corrective(obj, target, name, drivers)
+        except BindError as e:
+            self.report({'ERROR'}, str(e))
+            return {'CANCELLED'}
+        self.report({'INFO'}, "Corrective '%s' made for this pose" % name)
+        return {'FINISHED'}
+
+
+class SKINKIT_OT_corrective_sculpt(bpy.types.Operator):
+    """Make a posed copy of the mesh to sculpt the correction on (then press Apply)"""
+    bl_idname = "skinkit.corrective_sculpt"
+    bl_label = "Sculpt Corrective"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return (obj is not None and obj.type == 'MESH' and obj.skinkit.bound
+                and obj.skinkit.corrective_sculpt is None)
+
+    def execute(self, context):
+        obj = context.object
+        depsgraph = context.evaluated_depsgraph_get()
+        mesh = bpy.data.meshes.new_from_object(obj.evaluated_get(depsgraph))
+        copy = bpy.data.objects.new(obj.name + " (Corrective Sculpt)", mesh)
+        for collection in obj.users_collection:
+            collection.objects.link(copy)
+        copy.matrix_world = obj.matrix_world.copy()
+        obj.skinkit.corrective_sculpt = copy
+        for o in context.view_layer.objects:
+            o.select_set(o == copy)
+        context.view_layer.objects.active = copy
+        self.report({'INFO'}, "Sculpt '%s', then press Apply Corrective" % copy.name)
+        return {'FINISHED'}
+
+
+class SKINKIT_OT_corrective_apply(bpy.types.Operator):
+    """Turn the sculpted copy into a corrective for the current pose and remove the copy"""
+    bl_idname = "skinkit.corrective_apply"
+    bl_label = "Apply Corrective"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = _bound_mesh(context)
+        return obj is not None and obj.skinkit.corrective_sculpt is not None
+
+    def execute(self, context):
+        obj = _bound_mesh(context)
+        copy = obj.skinkit.corrective_sculpt
+        if copy.mode != 'OBJECT':
+            bpy.ops.object.mode_set(mode='OBJECT')
+        name = obj.skinkit.corrective_editing or _unique_name(obj, "Corrective")
+        editing = obj.skinkit.corrective_editing
+        drivers = ([d.name for d in obj.skinkit.correctives[editing].drivers]
+                   if editing and editing in obj.skinkit.correctives else None)
+        try:
+            add_corrective(obj, copy, name, drivers)
+        except BindError as e:
+            self.report({'ERROR'}, str(e))
+            return {'CANCELLED'}
+        mesh = copy.data
+        bpy.data.objects.remove(copy)
+        if mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+        obj.skinkit.corrective_sculpt = None
+        obj.skinkit.corrective_editing = ""
+        for o in context.view_layer.objects:
+            o.select_set(o == obj)
+        context.view_layer.objects.active = obj
+        self.report({'INFO'}, "Corrective '%s' applied" % name)
+        return {'FINISHED'}
+
+
+def _active(obj):
+    s = obj.skinkit
+    return s.correctives[s.corrective_active] if 0 <= s.corrective_active < len(s.correctives) \
+        else None
+
+
+class SKINKIT_OT_corrective_edit(bpy.types.Operator):
+    """Pose the rig as the corrective's sample pose and make a copy to sculpt it again"""
+    bl_idname = "skinkit.corrective_edit"
+    bl_label = "Edit Corrective"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return (obj is not None and obj.type == 'MESH' and obj.skinkit.bound
+                and _active(obj) is not None and obj.skinkit.corrective_sculpt is None)
+
+    def execute(self, context):
+        obj = context.object
+        entry = _active(obj)
+        arm = obj.skinkit.armature
+        for d in entry.drivers:
+            pb = arm.pose.bones.get(d.name)
+            if pb is not None:
+                pb.rotation_mode = 'QUATERNION'
+                pb.rotation_quaternion = d.rotation
+        context.view_layer.update()
+        obj.skinkit.corrective_editing = entry.name
+        return bpy.ops.skinkit.corrective_sculpt()
+
+
+class SKINKIT_OT_corrective_remove(bpy.types.Operator):
+    """Remove the selected corrective and its shape key"""
+    bl_idname = "skinkit.corrective_remove"
+    bl_label = "Remove Corrective"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH' and _active(obj) is not None
+
+    def execute(self, context):
+        obj = context.object
+        s = obj.skinkit
+        entry = _active(obj)
+        keys = obj.data.shape_keys
+        block = keys.key_blocks.get(correctives.key_name(entry.name)) if keys else None
+        if block is not None:
+            obj.shape_key_remove(block)
+        s.correctives.remove(s.corrective_active)
+        s.corrective_active = max(0, s.corrective_active - 1)
+        correctives.changed(obj)
+        runtime.request_update(obj)
+        return {'FINISHED'}
+
+
+def mirror_name(name):
+    for a, b in ((r"\.L$", ".R"), (r"\.R$", ".L"), (r"_L$", "_R"), (r"_R$", "_L"),
+                 (r"Left", "Right"), (r"Right", "Left")):
+        if re.search(a, name):
+            return re.sub(a, b, name)
+    return name
+
+
+class SKINKIT_OT_corrective_mirror(bpy.types.Operator):
+    """Make the left/right mirror of the selected corrective (mirrored drivers, pose and shape across local X)"""
+    bl_idname = "skinkit.corrective_mirror"
+    bl_label = "Mirror Corrective"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH' and _active(obj) is not None
+
+    def execute(self, context):
+        obj = context.object
+        s = obj.skinkit
+        entry = _active(obj)
+        mesh = obj.data
+        keys = mesh.shape_keys
+        block = keys.key_blocks.get(correctives.key_name(entry.name)) if keys else None
+        if block is None:
+            self.report({'ERROR'}, "The shape key of '%s' is missing" % entry.name)
+            return {'CANCELLED'}
+        count = len(mesh.vertices)
+        basis = np.empty(count * 3, dtype=np.float32)
+        mesh.vertices.foreach_get("co", basis)
+        basis = basis.reshape(-1, 3)
+        co = np.empty(count * 3, dtype=np.float32)
+        block.data.foreach_get("co", co)
+        delta = co.reshape(-1, 3) - basis
+        diag = float(np.linalg.norm(basis.max(0) - basis.min(0))) or 1.0
+        key = {tuple(k): i for i, k in enumerate(np.round(basis / (1e-4 * diag)).astype(np.int64))}
+        flipped = np.round(basis / (1e-4 * diag)).astype(np.int64)
+        flipped[:, 0] = -flipped[:, 0]
+        partner = np.array([key.get(tuple(k), -1) for k in flipped])
+        if (partner < 0).mean() > 0.05:
+            self.report({'ERROR'}, "'%s' is not symmetric across its local X (%d%% of the "
+                        "vertices have no mirror)" % (obj.name, 100 * (partner < 0).mean()))
+            return {'CANCELLED'}
+        mirrored = np.zeros_like(delta)
+        has = partner >= 0
+        mirrored[partner[has]] = delta[has] * np.array([-1.0, 1.0, 1.0], dtype=np.float32)
+        name = _unique_name(obj, mirror_name(entry.name) if mirror_name(entry.name) != entry.name
+                            else entry.name + ".mirror")
+        new = s.correctives.add()
+        new.name = name
+        new.kernel, new.radius, new.reader = entry.kernel, entry.radius, entry.reader
+        for d in entry.drivers:
+            m = new.drivers.add()
+            m.name = mirror_name(d.name)
+            w, x, y, z = d.rotation
+            m.rotation = (w, x, -y, -z)  # reflected across the YZ plane of the bone
+        k = obj.shape_key_add(name=correctives.key_name(name), from_mix=False)
+        k.mute = True
+        k.data.foreach_set("co", (basis + mirrored).reshape(-1))
+        correctives.changed(obj)
+        s.corrective_active = len(s.correctives) - 1
+        runtime.request_update(obj)
+        self.report({'INFO'}, "Mirrored '%s' to '%s'" % (entry.name, name))
+        return {'FINISHED'}
+
+
+CLASSES = (SKINKIT_OT_add_corrective, SKINKIT_OT_corrective_sculpt, SKINKIT_OT_corrective_apply,
+           SKINKIT_OT_corrective_edit, SKINKIT_OT_corrective_remove, SKINKIT_OT_corrective_mirror)
+
+register, unregister = bpy.utils.register_classes_factory(CLASSES)
