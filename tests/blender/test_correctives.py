@@ -174,4 +174,48 @@ def test_errors_are_clear():
     harness.expect_error(lambda: bpy.ops.skinkit.add_corrective(target_object="Tiny"), "vertices")
 
 
+
+def test_compared_with_the_bundled_corrective_shape_keys_addon():
+    import addon_utils
+    import time
+    if addon_utils.enable("animation_add_corrective_shape_key", default_set=True) is None:
+        print("SKIP the Corrective Shape Keys add-on is not bundled with Blender %s"
+              % bpy.app.version_string)
+        return
+    rows = []
+    for method in ("LBS", "DQS"):
+        # Theirs: a shape key on the mesh through its Armature modifier.
+        harness.open_fixture("01_bend_tube")
+        obj = bpy.data.objects["Tube"]
+        obj.modifiers["Armature"].use_deform_preserve_volume = method == "DQS"
+        bpy.context.scene.frame_set(24)
+        target, goal = sculpted_target(obj)
+        diag = harness.bbox_diagonal(harness.rest_positions(obj))
+        for o in bpy.context.view_layer.objects:
+            o.select_set(o in (obj, target))
+        bpy.context.view_layer.objects.active = obj
+        start = time.perf_counter()
+        bpy.ops.object.add_corrective_pose_shape()
+        theirs_time = time.perf_counter() - start
+        theirs = np.linalg.norm(harness.evaluated_positions(obj) - goal, axis=1).max() / diag
+        # Ours, from the same file.
+        harness.open_fixture("01_bend_tube")
+        obj = bpy.data.objects["Tube"]
+        harness.bind(obj)
+        obj.skinkit.method = method
+        bpy.context.scene.frame_set(24)
+        target, goal = sculpted_target(obj)
+        harness.select_only(obj)
+        start = time.perf_counter()
+        bpy.ops.skinkit.add_corrective(target_object=target.name, name="Elbow")
+        ours_time = time.perf_counter() - start
+        ours = np.linalg.norm(harness.evaluated_positions(obj) - goal, axis=1).max() / diag
+        rows.append((method, theirs, theirs_time, ours, ours_time))
+        print("corrective %s: Corrective Shape Keys add-on error %.2e of the diagonal in %.2f s; "
+              "SkinKit %.2e in %.3f s" % (method, theirs, theirs_time, ours, ours_time))
+        # Both may reach float precision (the add-on iterates through the real
+        # modifier, Preserve Volume included): ours must be there in one step.
+        assert ours < 1e-6 and ours <= max(theirs, 1e-6), rows[-1]
+
+
 harness.run(globals())
