@@ -92,3 +92,113 @@ def export_alembic(objects, filepath, frame_start, frame_end):
         view_layer.objects.active = saved_active
     if result != {'FINISHED'}:
         raise BindError("Alembic export to '%s' failed" % filepath)
+
+
+class Progress:
+    """Reports bake progress: Blender's progress indicator with a window, a
+    terminal line with frames/s and ETA in background mode."""
+
+    def __init__(self, total, label="SkinKit bake"):
+        import sys
+        import time
+        self.total, self.label = total, label
+        self.start = time.perf_counter()
+        self._last = 0.0
+        self._time = time.perf_counter
+        self._out = sys.stdout
+        wm = getattr(bpy.context, "window_manager", None)
+        self.wm = wm if wm is not None and wm.windows and not bpy.app.background else None
+        if self.wm is not None:
+            self.wm.progress_begin(0, total)
+
+    def __call__(self, done):
+        now = self._time()
+        if self.wm is not None:
+            self.wm.progress_update(done)
+            return
+        if done < self.total and now - self._last < 0.5:
+            return
+        self._last = now
+        elapsed = now - self.start
+        rate = done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - done) / rate if rate > 0 else 0.0
+        self._out.write("\r%s: frame %d/%d, %.1f frames/s, ETA %.1f s   "
+                        % (self.label, done, self.total, rate, eta))
+        if done >= self.total:
+            self._out.write("\n")
+        self._out.flush()
+
+    def end(self):
+        if self.wm is not None:
+            self.wm.progress_end()
+        return self._time() - self.start
+
+
+def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progress=True):
+    """Bakes each object over frames to its own cache file, path_for(obj),
+    written under a temporary name and renamed when complete (a failed bake
+    leaves no file). method: 'LBS', 'DQS', 'BLEND', 'COR', or None for each
+    object's own. Returns ({object name: path}, seconds)."""
+    import os
+    from ..core import point_cache
+    if not objects:
+        raise BindError("Nothing to bake: select bound meshes (or meshes with an Armature "
+                        "modifier)")
+    fps = fps or bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
+    sources, writers, paths = [], {}, {}
+    try:
+        for obj in objects:
+            sources.append(bake_source(obj))
+        own = {src.obj.name: method or _own_method(src.obj) for src in sources}
+        for src in sources:
+            final = path_for(src.obj)
+            folder = os.path.dirname(os.path.abspath(final))
+            os.makedirs(folder, exist_ok=True)
+            temp = "%s.part%d" % (final, os.getpid())
+            paths[src.obj.name] = (temp, final)
+            writers[src.obj.name] = point_cache.writer(fmt, temp, src.num_vertices, frames, fps)
+        report = Progress(len(frames)) if progress else None
+        methods = tuple(sorted(set(own.values())))
+        try:
+            for i, (frame, out) in enumerate(deform_frames(sources, frames, methods)):
+                for src in sources:
+                    name = src.obj.name
+                    writers[name].write(out[(name, own[name])])
+                if report is not None:
+                    report(i + 1)
+        finally:
+            seconds = report.end() if report is not None else 0.0
+        for name, w in writers.items():
+            w.close()
+        for name, (temp, final) in paths.items():
+            os.replace(temp, final)
+        return {name: final for name, (_, final) in paths.items()}, seconds
+    except BaseException:
+        for w in writers.values():
+            try:
+                w.close()
+            except Exception:
+                pass
+        for temp, _ in paths.values():
+            if os.path.exists(temp):
+                os.remove(temp)
+        raise
+    finally:
+        for src in sources:
+            src.close()
+
+
+def _own_method(obj):
+    """A bound object's method; for an unbound one, its Armature modifier's."""
+    if obj.skinkit.bound:
+        return obj.skinkit.method
+    preserve = any(m.type == 'ARMATURE' and m.use_deform_preserve_volume for m in obj.modifiers)
+    return 'DQS' if preserve else 'LBS'
+
+
+def chunk_frames(frames, index, count):
+    """The index-th (1-based) of count contiguous, nearly equal chunks."""
+    if not 1 <= index <= count:
+        raise ValueError("chunk: expected 1 <= i <= n, got %d/%d" % (index, count))
+    n = len(frames)
+    return frames[(index - 1) * n // count:index * n // count]

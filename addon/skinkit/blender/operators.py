@@ -234,6 +234,61 @@ class SKINKIT_OT_bake_ik(bpy.types.Operator):
         return {'FINISHED'}
 
 
+class SKINKIT_OT_bake(bpy.types.Operator):
+    """Bake the active and selected meshes to point caches (PC2 or MDD, for Blender's Mesh Cache modifier), evaluating only the armature per frame"""
+    bl_idname = "skinkit.bake"
+    bl_label = "Bake Point Cache"
+    bl_options = {'REGISTER'}
+
+    filepath: bpy.props.StringProperty(
+        name="File", subtype='FILE_PATH', default="//{object}.pc2",
+        description="Cache file; {object} is replaced by each object's name")
+    frame_start: bpy.props.IntProperty(name="Start", default=-1,
+                                       description="First frame (-1: the scene's)")
+    frame_end: bpy.props.IntProperty(name="End", default=-1,
+                                     description="Last frame (-1: the scene's)")
+    format: bpy.props.EnumProperty(name="Format", items=[('PC2', "PC2", ""), ('MDD', "MDD", "")],
+                                   default='PC2')
+    method: bpy.props.EnumProperty(
+        name="Method", default='OBJECT',
+        items=[('OBJECT', "As Set", "Each object's own method")] +
+              [(m, m, "") for m in ('LBS', 'DQS', 'BLEND', 'COR')])
+
+    @classmethod
+    def poll(cls, context):
+        return any(o.type == 'MESH' for o in [context.object] + list(
+            getattr(context, "selected_objects", [])) if o is not None)
+
+    def execute(self, context):
+        from . import bake
+        scene = context.scene
+        start = scene.frame_start if self.frame_start < 0 else self.frame_start
+        end = scene.frame_end if self.frame_end < 0 else self.frame_end
+        if end < start:
+            self.report({'ERROR'}, "The frame range %d-%d is empty" % (start, end))
+            return {'CANCELLED'}
+        objects = [o for o in [context.object] + list(getattr(context, "selected_objects", []))
+                   if o is not None and o.type == 'MESH']
+        objects = list(dict.fromkeys(objects))
+        if len(objects) > 1 and "{object}" not in self.filepath:
+            self.report({'ERROR'}, "Several objects: put {object} in the file name")
+            return {'CANCELLED'}
+
+        def path_for(obj):
+            return bpy.path.abspath(self.filepath.replace("{object}", bpy.path.clean_name(obj.name)))
+        try:
+            written, seconds = bake.bake_to_files(
+                objects, list(range(start, end + 1)), self.format, path_for,
+                None if self.method == 'OBJECT' else self.method)
+        except (BindError, ValueError, OSError) as e:
+            self.report({'ERROR'}, str(e))
+            return {'CANCELLED'}
+        frames = end - start + 1
+        self.report({'INFO'}, "Baked %d frames of %s in %.2f s (%.1f frames/s)" % (
+            frames, ", ".join(written.values()), seconds, frames / seconds if seconds else 0))
+        return {'FINISHED'}
+
+
 class SKINKIT_OT_compare_select(bpy.types.Operator):
     """Select the vertices where the two compared methods differ most (see them in Edit Mode)"""
     bl_idname = "skinkit.compare_select"
@@ -289,7 +344,7 @@ class SKINKIT_OT_compare_show_heat(bpy.types.Operator):
 
 
 CLASSES = (SKINKIT_OT_bind, SKINKIT_OT_unbind, SKINKIT_OT_rebind, SKINKIT_OT_auto_weights,
-           SKINKIT_OT_ik_chain_add, SKINKIT_OT_ik_chain_remove, SKINKIT_OT_bake_ik,
+           SKINKIT_OT_bake, SKINKIT_OT_ik_chain_add, SKINKIT_OT_ik_chain_remove, SKINKIT_OT_bake_ik,
            SKINKIT_OT_compare_select,
            SKINKIT_OT_compare_show_heat)
 

@@ -1,0 +1,115 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Batch bakes: skinkit.bake writes PC2 and MDD that Blender's Mesh Cache
+modifier plays back as the live deformer, a failed bake leaves no file, the
+command line wrapper bakes with clear exit codes, and frame chunks baked by
+parallel processes merge into exactly the file one process writes."""
+
+import filecmp
+import glob
+import os
+import subprocess
+import sys
+import tempfile
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+from skinkit.blender import bake  # noqa: E402
+
+WRAPPER = os.path.join(harness.ROOT, "scripts", "skinkit-bake")
+
+
+def wrapper_env():
+    env = dict(os.environ)
+    env["BLENDER"] = bpy.app.binary_path or "bpy:" + sys.executable
+    return env
+
+
+def test_operator_pc2_and_mdd_play_back_in_mesh_cache_as_the_live_deformer():
+    for fmt in ("PC2", "MDD"):
+        harness.open_fixture("03_humanoid")
+        obj = bpy.data.objects["Body"]
+        harness.bind(obj)
+        obj.skinkit.method = 'DQS'
+        live = {}
+        for f in (3, 17, 40):
+            bpy.context.scene.frame_set(f)
+            live[f] = harness.evaluated_positions(obj)
+        path = os.path.join(tempfile.mkdtemp(), "{object}." + fmt.lower())
+        harness.select_only(obj)
+        assert bpy.ops.skinkit.bake(filepath=path, format=fmt) == {'FINISHED'}
+        written = path.replace("{object}", "Body")
+        assert os.path.exists(written) and not glob.glob(written + ".part*")
+        harness.select_only(obj)
+        assert bpy.ops.skinkit.unbind() == {'FINISHED'}
+        for m in list(obj.modifiers):
+            obj.modifiers.remove(m)
+        obj.parent = None
+        cache = obj.modifiers.new("Cache", 'MESH_CACHE')
+        cache.cache_format = fmt
+        cache.filepath = written
+        cache.frame_start = bpy.context.scene.frame_start
+        for f in (3, 17, 40):
+            bpy.context.scene.frame_set(f)
+            np.testing.assert_allclose(harness.evaluated_positions(obj), live[f], atol=1e-5,
+                                       err_msg="%s frame %d" % (fmt, f))
+
+
+def test_a_failed_bake_leaves_no_file():
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    obj.vertex_groups["Lower"].add([0], float("nan"), 'REPLACE')  # bad weight: bind fails
+    folder = tempfile.mkdtemp()
+    path = os.path.join(folder, "tube.pc2")
+    try:
+        bake.bake_to_files([obj], list(range(1, 25)), "PC2", lambda o: path)
+    except Exception as e:
+        assert "weight" in str(e).lower(), e
+    else:
+        raise AssertionError("the bake should have failed")
+    assert os.listdir(folder) == []
+
+
+def test_command_line_bakes_with_clear_exit_codes():
+    folder = tempfile.mkdtemp()
+    out = os.path.join(folder, "{blend}_{object}.{ext}")
+    fixture = harness.fixture_path("02_twist_forearm")
+    ok = subprocess.run([WRAPPER, fixture, "--frames", "1-24", "--format", "mdd", "--out", out],
+                        capture_output=True, text=True, env=wrapper_env(), timeout=300)
+    assert ok.returncode == 0, ok.stdout[-2000:] + ok.stderr[-2000:]
+    from skinkit.core import point_cache
+    data, times = point_cache.read_mdd(os.path.join(folder, "02_twist_forearm_Forearm.mdd"))
+    assert data.shape[0] == 24 and np.isfinite(data).all()
+    bad = subprocess.run([WRAPPER, fixture, "--frames", "x-y"], capture_output=True, text=True,
+                         env=wrapper_env(), timeout=300)
+    assert bad.returncode == 2 and "--frames" in bad.stderr, (bad.returncode, bad.stderr[-500:])
+    missing = subprocess.run([WRAPPER, fixture, "--object", "Nobody", "--out", out],
+                             capture_output=True, text=True, env=wrapper_env(), timeout=300)
+    assert missing.returncode == 3 and "Nobody" in missing.stderr, missing.stderr[-500:]
+
+
+def test_chunks_from_parallel_processes_merge_into_the_single_process_file():
+    folder = tempfile.mkdtemp()
+    fixture = harness.fixture_path("03_humanoid")
+    whole = os.path.join(folder, "whole.pc2")
+    merged = os.path.join(folder, "merged.pc2")
+    one = subprocess.run([WRAPPER, fixture, "--frames", "1-40", "--out", whole],
+                         capture_output=True, text=True, env=wrapper_env(), timeout=300)
+    assert one.returncode == 0, one.stderr[-2000:]
+    jobs = [subprocess.Popen([WRAPPER, fixture, "--frames", "1-40", "--chunk", "%d/3" % i,
+                              "--out", merged], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             env=wrapper_env()) for i in (1, 2, 3)]
+    for j in jobs:
+        _, err = j.communicate(timeout=300)
+        assert j.returncode == 0, err[-2000:]
+    assert len(glob.glob(merged + ".chunk-*")) == 3
+    m = subprocess.run([WRAPPER, "--merge", merged], capture_output=True, text=True, timeout=300)
+    assert m.returncode == 0, m.stderr
+    assert filecmp.cmp(whole, merged, shallow=False)
+    assert not glob.glob(merged + ".chunk-*")
+
+
+harness.run(globals())
