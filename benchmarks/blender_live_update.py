@@ -156,4 +156,5 @@ def main():
                  bind_s, centers_s))
 
 
-main()
+if __name__ == "__main__":
+    main()

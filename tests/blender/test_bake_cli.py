@@ -58,6 +58,34 @@ def test_operator_pc2_and_mdd_play_back_in_mesh_cache_as_the_live_deformer():
                                        err_msg="%s frame %d" % (fmt, f))
 
 
+def test_bake_with_shape_keys_and_a_corrective_equals_the_live_deformer():
+    from skinkit.core import point_cache
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    block, _ = harness.add_shape_key(obj, "Wide", harness.scale_axis(0, 1.3))
+    block.value = 0.6
+    harness.bind(obj)
+    bpy.context.scene.frame_set(24)
+    target = bpy.data.objects.new("Sculpt", bpy.data.meshes.new("Sculpt"))
+    target.data.vertices.add(len(obj.data.vertices))
+    bpy.context.scene.collection.objects.link(target)
+    target.matrix_world = obj.matrix_world.copy()
+    goal = harness.evaluated_positions(obj) * np.array([1.0, 1.05, 1.0])
+    target.data.vertices.foreach_set("co", goal.astype(np.float32).reshape(-1))
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.add_corrective(target_object="Sculpt", name="Bend") == {'FINISHED'}
+    frames = list(range(1, 25))
+    live = {}
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        live[f] = harness.evaluated_positions(obj)
+    path = os.path.join(tempfile.mkdtemp(), "tube.pc2")
+    bake.bake_to_files([obj], frames, "PC2", lambda o: path, progress=False)
+    data, _ = point_cache.read_pc2(path)
+    for i, f in enumerate(frames):
+        np.testing.assert_allclose(data[i], live[f], atol=1e-5, err_msg="frame %d" % f)
+
+
 def test_a_failed_bake_leaves_no_file():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]

@@ -157,17 +157,18 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
             temp = "%s.part%d" % (final, os.getpid())
             paths[src.obj.name] = (temp, final)
             writers[src.obj.name] = point_cache.writer(fmt, temp, src.num_vertices, frames, fps)
+        import time
         report = Progress(len(frames)) if progress else None
-        methods = tuple(sorted(set(own.values())))
+        start = time.perf_counter()
         try:
-            for i, (frame, out) in enumerate(deform_frames(sources, frames, methods)):
-                for src in sources:
-                    name = src.obj.name
-                    writers[name].write(out[(name, own[name])])
-                if report is not None:
-                    report(i + 1)
+            if any(src.slots.has_bbones for src in sources):
+                _serial(sources, frames, own, writers, report)  # B-Bone splits rebind per frame
+            else:
+                _pipelined(sources, frames, own, writers, report)
         finally:
-            seconds = report.end() if report is not None else 0.0
+            if report is not None:
+                report.end()
+            seconds = time.perf_counter() - start
         for name, w in writers.items():
             w.close()
         for name, (temp, final) in paths.items():
@@ -186,6 +187,83 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
     finally:
         for src in sources:
             src.close()
+
+
+def _serial(sources, frames, own, writers, report):
+    methods = tuple(sorted(set(own.values())))
+    for i, (frame, out) in enumerate(deform_frames(sources, frames, methods)):
+        for src in sources:
+            writers[src.obj.name].write(out[(src.obj.name, own[src.obj.name])])
+        if report is not None:
+            report(i + 1)
+
+
+def _pipelined(sources, frames, own, writers, report):
+    """The fast path: Blender evaluates only the armatures, frame after frame,
+    on this thread, while a worker thread deforms the previous frames
+    natively and writes them (the native deform and file writes release the
+    GIL, so the two overlap)."""
+    import queue
+    import threading
+    work = queue.Queue(maxsize=8)
+    failure = []
+
+    def consume():
+        outs = {src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
+                for src in sources}
+        try:
+            while True:
+                item = work.get()
+                if item is None:
+                    return
+                for src, inputs in zip(sources, item):
+                    name = src.obj.name
+                    src.deform(own[name], inputs, outs[name],
+                               dqs_scale=dqs_scale_mode(src.obj.skinkit))
+                    writers[name].write(outs[name])
+        except BaseException as e:  # reported on the main thread
+            failure.append(e)
+            while work.get() is not None:  # drain so the producer never blocks
+                pass
+
+    worker = threading.Thread(target=consume, name="SkinKit bake")
+    worker.start()
+    scene = bpy.context.scene
+    try:
+        for src in sources:
+            for m in set(own.values()):
+                src.prepare(m, src.obj.skinkit.blend_group)
+        with modifiers_muted([src.obj for src in sources]):
+            for i, frame in enumerate(frames):
+                if failure:
+                    break
+                scene.frame_set(frame)
+                depsgraph = bpy.context.evaluated_depsgraph_get()
+                item = []
+                for src in sources:
+                    pose, to_armature, shape = src.frame_inputs(depsgraph)
+                    # The worker needs this frame's inputs after the next frame_set.
+                    weights = src.corrective_weights
+                    if shape is not None:
+                        shape = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in shape)
+                    item.append(_FrameInputs(pose.copy(), to_armature.copy(), shape, weights))
+                work.put(item)
+                if report is not None:
+                    report(i + 1)
+    finally:
+        work.put(None)
+        worker.join()
+    if failure:
+        raise failure[0]
+
+
+class _FrameInputs(tuple):
+    """(pose, to_armature, shape state) plus the frame's corrective weights."""
+
+    def __new__(cls, pose, to_armature, shape, weights):
+        self = super().__new__(cls, (pose, to_armature, shape))
+        self.weights = weights
+        return self
 
 
 def _own_method(obj):

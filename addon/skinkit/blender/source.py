@@ -240,17 +240,18 @@ class DeformSource:
             from_armature = np.linalg.inv(to_armature)
         except np.linalg.LinAlgError:
             raise BindError("'%s' or its armature has a zero scale" % self.obj.name) from None
-        rest = self.frame_rest(shape_state)
+        rest = self.frame_rest(shape_state, weights=getattr(inputs, "weights", None))
         self.skin.deform(method, pose, to_armature, from_armature, out=out, rest_positions=rest,
                          dqs_scale=dqs_scale)
         return out
 
-    def frame_rest(self, shape_state, without=()):
+    def frame_rest(self, shape_state, without=(), weights=None):
         """This frame's undeformed shape: the rest positions after shape keys
         and correctives (leaving out the correctives named in `without`), or
-        None when that is the bound rest shape."""
+        None when that is the bound rest shape. weights: the correctives'
+        weights of that frame (default: the last frame_inputs')."""
         rest = self.shape.rest(shape_state) if shape_state is not None else None
-        w = self.corrective_weights
+        w = self.corrective_weights if weights is None else weights
         if w is not None:
             if without:
                 w = np.array([0.0 if n in without else x
