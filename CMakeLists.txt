@@ -56,6 +56,25 @@ set_target_properties(skinkit PROPERTIES
 # into any Blender on any x86-64 Linux without a matching libstdc++.
 target_link_options(skinkit PRIVATE -static-libstdc++ -static-libgcc -Wl,--no-undefined)
 
+# --- Subdivision (optional): libskinkit_osd.so over OpenSubdiv --------------
+# Its own library, so the main one keeps no runtime dependency; the add-on
+# loads it only to subdivide, and says so clearly when it is missing.
+find_path(SKINKIT_OSD_INCLUDE opensubdiv/far/topologyRefiner.h)
+find_library(SKINKIT_OSD_CPU osdCPU)
+set(SKINKIT_EXTRA_LIBRARIES "")
+if(SKINKIT_OSD_INCLUDE AND SKINKIT_OSD_CPU)
+  add_library(skinkit_osd SHARED cpp/osd/skinkit_osd.cpp)
+  target_include_directories(skinkit_osd PRIVATE ${SKINKIT_OSD_INCLUDE} ${CMAKE_CURRENT_SOURCE_DIR}/cpp/osd)
+  target_link_libraries(skinkit_osd PRIVATE skinkit_core ${SKINKIT_OSD_CPU})
+  target_compile_options(skinkit_osd PRIVATE -Wall -Wextra -fvisibility=hidden)
+  set_target_properties(skinkit_osd PROPERTIES CXX_VISIBILITY_PRESET hidden)
+  target_link_options(skinkit_osd PRIVATE -static-libstdc++ -static-libgcc -Wl,--no-undefined)
+  set(SKINKIT_EXTRA_LIBRARIES $<TARGET_FILE:skinkit_osd>)
+  message(STATUS "OpenSubdiv found: building libskinkit_osd")
+else()
+  message(STATUS "OpenSubdiv (libosd-dev) not found: no subdivision library")
+endif()
+
 # --- Add-on package: build/addons/skinkit and build/skinkit.zip -------------
 # build/addons is a Blender "scripts/addons" folder: tests run Blender with
 # BLENDER_USER_SCRIPTS=build, and plain Python imports skinkit from it.
@@ -70,9 +89,10 @@ add_custom_command(
     -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/addon/skinkit
     -DADDON_DIR=${SKINKIT_ADDON_DIR}
     -DLIBRARY=$<TARGET_FILE:skinkit>
+    "-DEXTRA_LIBRARIES=${SKINKIT_EXTRA_LIBRARIES}"
     -DZIP=${SKINKIT_ZIP}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/stage_addon.cmake
-  DEPENDS skinkit ${SKINKIT_ADDON_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/stage_addon.cmake
+  DEPENDS skinkit $<$<TARGET_EXISTS:skinkit_osd>:skinkit_osd> ${SKINKIT_ADDON_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/stage_addon.cmake
   COMMENT "Staging the add-on into ${SKINKIT_ADDON_DIR} and ${SKINKIT_ZIP}")
 add_custom_target(addon ALL DEPENDS ${SKINKIT_ZIP})
 

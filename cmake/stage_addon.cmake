@@ -7,6 +7,9 @@ file(COPY ${SOURCE_DIR}/ DESTINATION ${ADDON_DIR}
   PATTERN "*.pyc" EXCLUDE
   PATTERN "*.so" EXCLUDE)
 file(COPY ${LIBRARY} DESTINATION ${ADDON_DIR}/native)
+foreach(extra ${EXTRA_LIBRARIES})
+  file(COPY ${extra} DESTINATION ${ADDON_DIR}/native)
+endforeach()
 get_filename_component(PARENT ${ADDON_DIR} DIRECTORY)
 get_filename_component(NAME ${ADDON_DIR} NAME)
 file(REMOVE ${ZIP})

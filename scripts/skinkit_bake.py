@@ -24,6 +24,8 @@ def parse(argv):
     p.add_argument("--format", choices=["pc2", "mdd"], default="pc2")
     p.add_argument("--out", default="{blend}_{object}.{ext}",
                    help="output path; {blend}, {object} and {ext} are replaced")
+    p.add_argument("--subdivide", type=int, default=0,
+                   help="refine the skinned cage with OpenSubdiv this many levels")
     p.add_argument("--chunk", help="i/n: bake only the i-th of n frame chunks (for a farm); "
                                    "then merge with skinkit-bake --merge")
     return p.parse_args(argv)
@@ -77,7 +79,7 @@ def main():
                                ext=args.format) + suffix
     try:
         written, seconds = bake.bake_to_files(objects, frames, args.format.upper(), path_for,
-                                              args.method)
+                                              args.method, subdivision_levels=args.subdivide)
     except (BindError, ValueError, OSError) as e:
         print("skinkit-bake: %s" % e, file=sys.stderr)
         sys.exit(3)

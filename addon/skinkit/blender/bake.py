@@ -134,11 +134,71 @@ class Progress:
         return self._time() - self.start
 
 
-def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progress=True):
+def subdivider(obj, levels, boundary="ALL"):
+    """The OpenSubdiv refiner of obj's cage (its faces and edge creases)."""
+    from ..core.subdivision import Subdivider
+    from . import compat
+    mesh = obj.data
+    sizes = np.empty(len(mesh.polygons), dtype=np.int32)
+    mesh.polygons.foreach_get("loop_total", sizes)
+    indices = np.empty(len(mesh.loops), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", indices)
+    edges, weights = compat.edge_creases(mesh)
+    try:
+        return Subdivider(len(mesh.vertices), sizes, indices, levels, edges, weights, boundary)
+    except (ValueError, RuntimeError) as e:
+        raise BindError("Cannot subdivide '%s': %s" % (obj.name, e)) from None
+
+
+class _Refining:
+    """A cache writer that writes the subdivided positions of each frame."""
+
+    def __init__(self, writer, sub):
+        self.writer, self.sub = writer, sub
+        self.buffer = np.empty((sub.num_vertices, 3), dtype=np.float32)
+
+    def write(self, positions):
+        self.writer.write(self.sub.apply(positions, self.buffer))
+
+    def close(self):
+        self.writer.close()
+
+
+def subdivided_object(obj, sub, cache_path, fmt, frame_start):
+    """A new object with the refined topology (at the refined rest shape)
+    playing cache_path through a Mesh Cache modifier."""
+    rest = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    obj.data.vertices.foreach_get("co", rest)
+    co = sub.apply(rest.reshape(-1, 3))
+    quads = sub.faces()
+    mesh = bpy.data.meshes.new(obj.name + " (Subdivided)")
+    mesh.vertices.add(len(co))
+    mesh.vertices.foreach_set("co", co.reshape(-1))
+    mesh.loops.add(quads.size)
+    mesh.loops.foreach_set("vertex_index", quads.reshape(-1))
+    mesh.polygons.add(len(quads))
+    mesh.polygons.foreach_set("loop_start", np.arange(0, quads.size, 4, dtype=np.int32))
+    mesh.polygons.foreach_set("loop_total", np.full(len(quads), 4, dtype=np.int32))
+    mesh.update(calc_edges=True)
+    other = bpy.data.objects.new(mesh.name, mesh)
+    for collection in obj.users_collection:
+        collection.objects.link(other)
+    other.matrix_world = obj.matrix_world.copy()
+    cache = other.modifiers.new("Mesh Cache", 'MESH_CACHE')
+    cache.cache_format = fmt
+    cache.filepath = cache_path
+    cache.frame_start = frame_start
+    return other
+
+
+def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progress=True,
+                  subdivision_levels=0):
     """Bakes each object over frames to its own cache file, path_for(obj),
     written under a temporary name and renamed when complete (a failed bake
     leaves no file). method: 'LBS', 'DQS', 'BLEND', 'COR', or None for each
-    object's own. Returns ({object name: path}, seconds)."""
+    object's own. subdivision_levels > 0: the skinned cage is refined with
+    OpenSubdiv (Catmull-Clark) before writing. Returns ({object name: path},
+    seconds)."""
     import os
     from ..core import point_cache
     if not objects:
@@ -156,7 +216,13 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
             os.makedirs(folder, exist_ok=True)
             temp = "%s.part%d" % (final, os.getpid())
             paths[src.obj.name] = (temp, final)
-            writers[src.obj.name] = point_cache.writer(fmt, temp, src.num_vertices, frames, fps)
+            if subdivision_levels > 0:
+                sub = subdivider(src.obj, subdivision_levels)
+                writers[src.obj.name] = _Refining(
+                    point_cache.writer(fmt, temp, sub.num_vertices, frames, fps), sub)
+            else:
+                writers[src.obj.name] = point_cache.writer(fmt, temp, src.num_vertices, frames,
+                                                           fps)
         import time
         report = Progress(len(frames)) if progress else None
         start = time.perf_counter()

@@ -5,6 +5,7 @@ Supported: Blender 3.4 (Debian's) up to 4.x/5.x (the official releases).
 """
 
 import bpy
+import numpy as np
 
 VERSION = bpy.app.version
 
@@ -162,3 +163,19 @@ def select_bone(arm, bone, state):
         bone.select = state
     else:
         arm.pose.bones[bone.name].select = state
+
+
+def edge_creases(mesh):
+    """(C,2) vertex pairs and (C,) weights of the mesh's creased edges (the
+    'crease_edge' attribute from 4.0, Edge.crease before)."""
+    n = len(mesh.edges)
+    weights = np.zeros(n, dtype=np.float32)
+    attr = mesh.attributes.get("crease_edge")
+    if attr is not None and attr.domain == 'EDGE':
+        attr.data.foreach_get("value", weights)
+    elif n and hasattr(mesh.edges[0], "crease"):
+        mesh.edges.foreach_get("crease", weights)
+    edges = np.empty(n * 2, dtype=np.int32)
+    mesh.edges.foreach_get("vertices", edges)
+    keep = weights > 0
+    return edges.reshape(-1, 2)[keep], weights[keep]

@@ -253,6 +253,14 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         name="Method", default='OBJECT',
         items=[('OBJECT', "As Set", "Each object's own method")] +
               [(m, m, "") for m in ('LBS', 'DQS', 'BLEND', 'COR')])
+    subdivision_levels: bpy.props.IntProperty(
+        name="Subdivide", default=0, min=0, max=6,
+        description="Refine the skinned cage with OpenSubdiv (Catmull-Clark) this many times "
+                    "before writing; the cache then has the subdivided vertices")
+    make_mesh: bpy.props.BoolProperty(
+        name="Add Subdivided Mesh", default=True,
+        description="With Subdivide: add an object with the subdivided topology playing the "
+                    "cache through a Mesh Cache modifier")
 
     @classmethod
     def poll(cls, context):
@@ -279,7 +287,12 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         try:
             written, seconds = bake.bake_to_files(
                 objects, list(range(start, end + 1)), self.format, path_for,
-                None if self.method == 'OBJECT' else self.method)
+                None if self.method == 'OBJECT' else self.method,
+                subdivision_levels=self.subdivision_levels)
+            if self.subdivision_levels and self.make_mesh:
+                for obj in objects:
+                    bake.subdivided_object(obj, bake.subdivider(obj, self.subdivision_levels),
+                                           written[obj.name], self.format, start)
         except (BindError, ValueError, OSError) as e:
             self.report({'ERROR'}, str(e))
             return {'CANCELLED'}
