@@ -21,7 +21,9 @@ def parse(argv):
     p.add_argument("--frames", help="A-B (default: the scene's range)")
     p.add_argument("--method", choices=["LBS", "DQS", "BLEND", "COR"],
                    help="default: each object's own")
-    p.add_argument("--format", choices=["pc2", "mdd"], default="pc2")
+    p.add_argument("--format", choices=["pc2", "mdd", "abc"], default="pc2",
+                   help="abc: through Blender's Alembic exporter, one file for all the objects "
+                        "(where this Blender has Alembic)")
     p.add_argument("--out", default="{blend}_{object}.{ext}",
                    help="output path; {blend}, {object} and {ext} are replaced")
     p.add_argument("--subdivide", type=int, default=0,
@@ -77,6 +79,16 @@ def main():
     def path_for(obj):
         return args.out.format(blend=blend, object=bpy.path.clean_name(obj.name),
                                ext=args.format) + suffix
+    if args.format == "abc":
+        path = args.out.format(blend=blend, object="all", ext="abc")
+        try:
+            bake.export_alembic(objects, path, frames[0], frames[-1])
+        except (BindError, ValueError, OSError, RuntimeError) as e:
+            print("skinkit-bake: %s" % e, file=sys.stderr)
+            sys.exit(3)
+        print("skinkit-bake: %d objects, frames %d-%d -> %s" % (len(objects), frames[0],
+                                                                frames[-1], path))
+        return
     try:
         written, seconds = bake.bake_to_files(objects, frames, args.format.upper(), path_for,
                                               args.method, subdivision_levels=args.subdivide)

@@ -86,6 +86,29 @@ def test_bake_with_shape_keys_and_a_corrective_equals_the_live_deformer():
         np.testing.assert_allclose(data[i], live[f], atol=1e-5, err_msg="frame %d" % f)
 
 
+def test_a_cancelled_bake_leaves_no_file_and_a_stepped_one_equals_the_fast_path():
+    from skinkit.core import point_cache
+    harness.open_fixture("02_twist_forearm")
+    obj = bpy.data.objects["Forearm"]
+    harness.bind(obj)
+    folder = tempfile.mkdtemp()
+    frames = list(range(1, 25))
+    job = bake.BakeJob([obj], frames, "PC2", lambda o: os.path.join(folder, "a.pc2"))
+    assert not job.step(5) and job.done == 5
+    job.cancel()  # what Esc does in the window
+    assert os.listdir(folder) == []
+    job = bake.BakeJob([obj], frames, "PC2", lambda o: os.path.join(folder, "stepped.pc2"))
+    while not job.step(7):
+        pass
+    job.finish()
+    bake.bake_to_files([obj], frames, "PC2", lambda o: os.path.join(folder, "fast.pc2"),
+                       progress=False)
+    a, _ = point_cache.read_pc2(os.path.join(folder, "stepped.pc2"))
+    b, _ = point_cache.read_pc2(os.path.join(folder, "fast.pc2"))
+    np.testing.assert_allclose(a, b, atol=1e-6)
+    assert sorted(os.listdir(folder)) == ["fast.pc2", "stepped.pc2"]
+
+
 def test_a_failed_bake_leaves_no_file():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]
@@ -114,6 +137,14 @@ def test_command_line_bakes_with_clear_exit_codes():
     bad = subprocess.run([WRAPPER, fixture, "--frames", "x-y"], capture_output=True, text=True,
                          env=wrapper_env(), timeout=300)
     assert bad.returncode == 2 and "--frames" in bad.stderr, (bad.returncode, bad.stderr[-500:])
+    from skinkit.blender import compat
+    abc = subprocess.run([WRAPPER, fixture, "--frames", "1-5", "--format", "abc", "--out", out],
+                         capture_output=True, text=True, env=wrapper_env(), timeout=300)
+    if compat.has_alembic():
+        assert abc.returncode == 0 and os.path.exists(
+            os.path.join(folder, "02_twist_forearm_all.abc")), abc.stderr[-1000:]
+    else:
+        assert abc.returncode == 3 and "Alembic" in abc.stderr, abc.stderr[-1000:]
     missing = subprocess.run([WRAPPER, fixture, "--object", "Nobody", "--out", out],
                              capture_output=True, text=True, env=wrapper_env(), timeout=300)
     assert missing.returncode == 3 and "Nobody" in missing.stderr, missing.stderr[-500:]

@@ -13,7 +13,9 @@ import sys
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from ui_harness import check, screenshot, start, view3d, viewport_pixels, window  # noqa: E402
+from ui_harness import OUT, check, screenshot, start, view3d, viewport_pixels, window  # noqa: E402
+
+state = {}
 
 
 def fraction(name, test):
@@ -89,6 +91,21 @@ def steps(n):
         check(twisted_overlay > 0.005, "the overlay is not drawn: %.4f" % twisted_overlay)
         fig = __import__("skinkit.blender.compare", fromlist=["figures"]).figures.get(obj.name)
         check(fig is not None and fig.max_distance > 0.01, "no live figures in the panel")
+        # A bake from the window runs modal (progress, Esc cancels) and ends with the file.
+        state["bake"] = os.path.join(OUT, "forearm.pc2")
+        area = view3d()
+        with bpy.context.temp_override(window=win, area=area, screen=win.screen, object=obj,
+                                       active_object=obj, selected_objects=[obj]):
+            result = bpy.ops.skinkit.bake(filepath=state["bake"])
+        check(result == {'RUNNING_MODAL'}, "the bake did not run modal in the window: %r" % result)
+        state["waits"] = 0
+        return 0.2
+    if n >= 6:
+        if not os.path.exists(state["bake"]) and state["waits"] < 50:
+            state["waits"] += 1
+            return 0.2
+        check(os.path.exists(state["bake"]), "the modal bake wrote no file")
+        check(not [f for f in os.listdir(OUT) if ".part" in f], "a partial file was left")
     return None
 
 

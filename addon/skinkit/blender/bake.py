@@ -191,6 +191,125 @@ def subdivided_object(obj, sub, cache_path, fmt, frame_start):
     return other
 
 
+class BakeJob:
+    """One bake: caches opened under temporary names for each object; frames
+    baked all at once (run) or a few at a time (step, for a modal operator
+    that can be cancelled); finish() renames the complete files, cancel()
+    (or any failure) removes them. Always end with finish() or cancel()."""
+
+    def __init__(self, objects, frames, fmt, path_for, method=None, fps=None,
+                 subdivision_levels=0):
+        import os
+        from ..core import point_cache
+        if not objects:
+            raise BindError("Nothing to bake: select bound meshes (or meshes with an Armature "
+                            "modifier)")
+        if not frames:
+            raise BindError("The frame range is empty")
+        fps = fps or bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
+        self.frames = list(frames)
+        self.sources, self.writers, self.paths = [], {}, {}
+        self.done = 0
+        self._muted = None
+        try:
+            for obj in objects:
+                self.sources.append(bake_source(obj))
+            self.own = {src.obj.name: method or _own_method(src.obj) for src in self.sources}
+            for src in self.sources:
+                final = path_for(src.obj)
+                os.makedirs(os.path.dirname(os.path.abspath(final)), exist_ok=True)
+                temp = "%s.part%d" % (final, os.getpid())
+                self.paths[src.obj.name] = (temp, final)
+                if subdivision_levels > 0:
+                    sub = subdivider(src.obj, subdivision_levels)
+                    self.writers[src.obj.name] = _Refining(
+                        point_cache.writer(fmt, temp, sub.num_vertices, self.frames, fps), sub)
+                else:
+                    self.writers[src.obj.name] = point_cache.writer(
+                        fmt, temp, src.num_vertices, self.frames, fps)
+        except BaseException:
+            self.cancel()
+            raise
+
+    def run(self, report=None):
+        """Bakes every frame (the pipelined fast path unless B-Bones rebind)."""
+        try:
+            if any(src.slots.has_bbones for src in self.sources):
+                _serial(self.sources, self.frames, self.own, self.writers, report)
+            else:
+                _pipelined(self.sources, self.frames, self.own, self.writers, report)
+            self.done = len(self.frames)
+        except BaseException:
+            self.cancel()
+            raise
+
+    def step(self, count):
+        """Bakes the next `count` frames; returns True when all are done."""
+        try:
+            if self._muted is None:
+                self._muted = modifiers_muted([src.obj for src in self.sources])
+                self._muted.__enter__()
+                for src in self.sources:
+                    for m in set(self.own.values()):
+                        src.prepare(m, src.obj.skinkit.blend_group)
+                self._outs = {src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
+                              for src in self.sources}
+            scene = bpy.context.scene
+            for frame in self.frames[self.done:self.done + count]:
+                scene.frame_set(frame)
+                depsgraph = bpy.context.evaluated_depsgraph_get()
+                for src in self.sources:
+                    name = src.obj.name
+                    src.deform(self.own[name], src.frame_inputs(depsgraph), self._outs[name],
+                               dqs_scale=dqs_scale_mode(src.obj.skinkit))
+                    self.writers[name].write(self._outs[name])
+                self.done += 1
+            return self.done >= len(self.frames)
+        except BaseException:
+            self.cancel()
+            raise
+
+    def _unmute(self):
+        if self._muted is not None:
+            self._muted.__exit__(None, None, None)
+            self._muted = None
+
+    def finish(self):
+        """Closes and renames the caches; returns {object name: path}."""
+        import os
+        self._unmute()
+        try:
+            for w in self.writers.values():
+                w.close()
+            for temp, final in self.paths.values():
+                os.replace(temp, final)
+        except BaseException:
+            self.cancel()
+            raise
+        finally:
+            self._close_sources()
+        return {name: final for name, (_, final) in self.paths.items()}
+
+    def cancel(self):
+        """Stops and removes the partial files."""
+        import os
+        self._unmute()
+        for w in self.writers.values():
+            try:
+                w.close()
+            except Exception:
+                pass
+        for temp, _ in self.paths.values():
+            if os.path.exists(temp):
+                os.remove(temp)
+        self._close_sources()
+
+    def _close_sources(self):
+        for src in self.sources:
+            src.close()
+        self.sources = []
+
+
 def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progress=True,
                   subdivision_levels=0):
     """Bakes each object over frames to its own cache file, path_for(obj),
@@ -199,60 +318,17 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
     object's own. subdivision_levels > 0: the skinned cage is refined with
     OpenSubdiv (Catmull-Clark) before writing. Returns ({object name: path},
     seconds)."""
-    import os
-    from ..core import point_cache
-    if not objects:
-        raise BindError("Nothing to bake: select bound meshes (or meshes with an Armature "
-                        "modifier)")
-    fps = fps or bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
-    sources, writers, paths = [], {}, {}
+    import time
+    job = BakeJob(objects, frames, fmt, path_for, method, fps, subdivision_levels)
+    report = Progress(len(job.frames)) if progress else None
+    start = time.perf_counter()
     try:
-        for obj in objects:
-            sources.append(bake_source(obj))
-        own = {src.obj.name: method or _own_method(src.obj) for src in sources}
-        for src in sources:
-            final = path_for(src.obj)
-            folder = os.path.dirname(os.path.abspath(final))
-            os.makedirs(folder, exist_ok=True)
-            temp = "%s.part%d" % (final, os.getpid())
-            paths[src.obj.name] = (temp, final)
-            if subdivision_levels > 0:
-                sub = subdivider(src.obj, subdivision_levels)
-                writers[src.obj.name] = _Refining(
-                    point_cache.writer(fmt, temp, sub.num_vertices, frames, fps), sub)
-            else:
-                writers[src.obj.name] = point_cache.writer(fmt, temp, src.num_vertices, frames,
-                                                           fps)
-        import time
-        report = Progress(len(frames)) if progress else None
-        start = time.perf_counter()
-        try:
-            if any(src.slots.has_bbones for src in sources):
-                _serial(sources, frames, own, writers, report)  # B-Bone splits rebind per frame
-            else:
-                _pipelined(sources, frames, own, writers, report)
-        finally:
-            if report is not None:
-                report.end()
-            seconds = time.perf_counter() - start
-        for name, w in writers.items():
-            w.close()
-        for name, (temp, final) in paths.items():
-            os.replace(temp, final)
-        return {name: final for name, (_, final) in paths.items()}, seconds
-    except BaseException:
-        for w in writers.values():
-            try:
-                w.close()
-            except Exception:
-                pass
-        for temp, _ in paths.values():
-            if os.path.exists(temp):
-                os.remove(temp)
-        raise
+        job.run(report)
     finally:
-        for src in sources:
-            src.close()
+        if report is not None:
+            report.end()
+    seconds = time.perf_counter() - start
+    return job.finish(), seconds
 
 
 def _serial(sources, frames, own, writers, report):

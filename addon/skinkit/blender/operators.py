@@ -284,19 +284,80 @@ class SKINKIT_OT_bake(bpy.types.Operator):
 
         def path_for(obj):
             return bpy.path.abspath(self.filepath.replace("{object}", bpy.path.clean_name(obj.name)))
+        self._objects, self._start = objects, start
         try:
-            written, seconds = bake.bake_to_files(
-                objects, list(range(start, end + 1)), self.format, path_for,
-                None if self.method == 'OBJECT' else self.method,
-                subdivision_levels=self.subdivision_levels)
-            if self.subdivision_levels and self.make_mesh:
-                for obj in objects:
-                    bake.subdivided_object(obj, bake.subdivider(obj, self.subdivision_levels),
-                                           written[obj.name], self.format, start)
+            self._job = bake.BakeJob(objects, list(range(start, end + 1)), self.format, path_for,
+                                     None if self.method == 'OBJECT' else self.method,
+                                     subdivision_levels=self.subdivision_levels)
         except (BindError, ValueError, OSError) as e:
             self.report({'ERROR'}, str(e))
             return {'CANCELLED'}
-        frames = end - start + 1
+        import time
+        self._time0 = time.perf_counter()
+        wm = context.window_manager
+        if context.window is None or bpy.app.background:
+            return self._finish(context, self._run_all)
+        # In a window: a few frames per timer tick, Esc cancels.
+        self._timer = wm.event_timer_add(0.01, window=context.window)
+        wm.progress_begin(0, len(self._job.frames))
+        wm.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def _run_all(self):
+        from . import bake
+        self._job.run(bake.Progress(len(self._job.frames)))
+
+    def modal(self, context, event):
+        import time
+        wm = context.window_manager
+        if event.type == 'ESC':
+            self._end_modal(context)
+            self._job.cancel()
+            self.report({'WARNING'}, "Bake cancelled; no file was written")
+            return {'CANCELLED'}
+        if event.type != 'TIMER':
+            return {'PASS_THROUGH'}
+        try:
+            tick = time.perf_counter()
+            done = False
+            while not done and time.perf_counter() - tick < 0.1:
+                done = self._job.step(1)
+        except (BindError, ValueError, OSError) as e:
+            self._end_modal(context)
+            self.report({'ERROR'}, str(e))
+            return {'CANCELLED'}
+        wm.progress_update(self._job.done)
+        context.area.header_text_set("SkinKit bake: frame %d/%d (Esc to cancel)"
+                                     % (self._job.done, len(self._job.frames))) \
+            if context.area else None
+        if not done:
+            return {'RUNNING_MODAL'}
+        self._end_modal(context)
+        return self._finish(context, None)
+
+    def _end_modal(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        if context.area:
+            context.area.header_text_set(None)
+
+    def _finish(self, context, run):
+        import time
+        from . import bake
+        try:
+            if run is not None:
+                run()
+            written = self._job.finish()
+            if self.subdivision_levels and self.make_mesh:
+                for obj in self._objects:
+                    bake.subdivided_object(obj, bake.subdivider(obj, self.subdivision_levels),
+                                           written[obj.name], self.format, self._start)
+        except (BindError, ValueError, OSError) as e:
+            self.report({'ERROR'}, str(e))
+            return {'CANCELLED'}
+        seconds = time.perf_counter() - self._time0
+        frames = len(self._job.frames)
         self.report({'INFO'}, "Baked %d frames of %s in %.2f s (%.1f frames/s)" % (
             frames, ", ".join(written.values()), seconds, frames / seconds if seconds else 0))
         return {'FINISHED'}
