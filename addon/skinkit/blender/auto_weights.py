@@ -67,14 +67,22 @@ def mirror_name(name):
     return name
 
 
-def _mirror(dense, positions, names, diag):
-    """X-mirror: each vertex averages its weights with its mirror vertex's
-    (bones swapped left/right). Vertices without a mirror keep theirs."""
+def mirror_partners(positions):
+    """For each vertex, the index of the vertex at its position mirrored
+    across local X (within 1e-4 of the mesh size), or -1."""
+    positions = np.asarray(positions, dtype=np.float64)
+    diag = float(np.linalg.norm(positions.max(0) - positions.min(0))) or 1.0
     key = np.round(positions / (1e-4 * diag)).astype(np.int64)
     lookup = {tuple(k): i for i, k in enumerate(key)}
     flipped = key.copy()
     flipped[:, 0] = -flipped[:, 0]
-    partner = np.array([lookup.get(tuple(k), -1) for k in flipped])
+    return np.array([lookup.get(tuple(k), -1) for k in flipped], dtype=np.int64)
+
+
+def _mirror(dense, positions, names):
+    """X-mirror: each vertex averages its weights with its mirror vertex's
+    (bones swapped left/right). Vertices without a mirror keep theirs."""
+    partner = mirror_partners(positions)
     column = {n: i for i, n in enumerate(names)}
     swap = np.array([column.get(mirror_name(n), i) for i, n in enumerate(names)])
     has = partner >= 0
@@ -172,8 +180,7 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
     if mirror_x:
         dense = np.zeros((len(positions), len(names)))
         np.put_along_axis(dense, indices, weights, 1)
-        diag = float(np.linalg.norm(positions.max(0) - positions.min(0))) or 1.0
-        dense, mirrored = _mirror(dense, positions.astype(np.float64), names, diag)
+        dense, mirrored = _mirror(dense, positions, names)
         indices, weights = _top_k(dense, k)
     skipped = write_groups(obj, names, indices, weights, keep_locked)
     if not any(m.type == 'ARMATURE' and m.object == arm for m in obj.modifiers):

@@ -4,13 +4,12 @@ to sculpt on), Apply (the copy becomes a corrective, inverted through the
 skinning in use), Edit (back to a corrective's pose to sculpt it again),
 Mirror, Remove; and skinkit.add_corrective for scripts."""
 
-import re
-
 import bpy
 import numpy as np
 
 from ..core import psd
 from . import correctives, runtime
+from .auto_weights import mirror_name, mirror_partners
 from .source import BindError, dqs_scale_mode
 
 
@@ -257,14 +256,6 @@ class SKINKIT_OT_corrective_remove(bpy.types.Operator):
         return {'FINISHED'}
 
 
-def mirror_name(name):
-    for a, b in ((r"\.L$", ".R"), (r"\.R$", ".L"), (r"_L$", "_R"), (r"_R$", "_L"),
-                 (r"Left", "Right"), (r"Right", "Left")):
-        if re.search(a, name):
-            return re.sub(a, b, name)
-    return name
-
-
 class SKINKIT_OT_corrective_mirror(bpy.types.Operator):
     """Make the left/right mirror of the selected corrective (mirrored drivers, pose and shape across local X)"""
     bl_idname = "skinkit.corrective_mirror"
@@ -293,11 +284,7 @@ class SKINKIT_OT_corrective_mirror(bpy.types.Operator):
         co = np.empty(count * 3, dtype=np.float32)
         block.data.foreach_get("co", co)
         delta = co.reshape(-1, 3) - basis
-        diag = float(np.linalg.norm(basis.max(0) - basis.min(0))) or 1.0
-        key = {tuple(k): i for i, k in enumerate(np.round(basis / (1e-4 * diag)).astype(np.int64))}
-        flipped = np.round(basis / (1e-4 * diag)).astype(np.int64)
-        flipped[:, 0] = -flipped[:, 0]
-        partner = np.array([key.get(tuple(k), -1) for k in flipped])
+        partner = mirror_partners(basis)
         if (partner < 0).mean() > 0.05:
             self.report({'ERROR'}, "'%s' is not symmetric across its local X (%d%% of the "
                         "vertices have no mirror)" % (obj.name, 100 * (partner < 0).mean()))
