@@ -109,6 +109,28 @@ def test_a_cancelled_bake_leaves_no_file_and_a_stepped_one_equals_the_fast_path(
     assert sorted(os.listdir(folder)) == ["fast.pc2", "stepped.pc2"]
 
 
+def test_direct_path_from_the_actions_equals_blenders_evaluation():
+    from skinkit.core import point_cache
+    for fixture, name, eligible in (("01_bend_tube", "Tube", True), ("03_humanoid", "Body", True),
+                                    ("04_messy_rig", "Messy", False)):
+        harness.open_fixture(fixture)
+        obj = bpy.data.objects[name]
+        harness.bind(obj)
+        scene = bpy.context.scene
+        frames = list(range(scene.frame_start, scene.frame_end + 1))
+        src = bake.bake_source(obj)
+        assert (bake.direct_poses(src, frames) is not None) == eligible, fixture
+        src.close()
+        folder = tempfile.mkdtemp()
+        out = {}
+        for direct in (True, False):
+            job = bake.BakeJob([obj], frames, "PC2",
+                               lambda o: os.path.join(folder, "%s.pc2" % direct))
+            job.run(direct=direct)
+            out[direct] = point_cache.read_pc2(job.finish()[name])[0]
+        np.testing.assert_allclose(out[True], out[False], atol=1e-5, err_msg=fixture)
+
+
 def test_a_failed_bake_leaves_no_file():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]

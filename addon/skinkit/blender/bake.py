@@ -231,10 +231,15 @@ class BakeJob:
             self.cancel()
             raise
 
-    def run(self, report=None):
-        """Bakes every frame (the pipelined fast path unless B-Bones rebind)."""
+    def run(self, report=None, direct=True):
+        """Bakes every frame: straight from the actions when every rig is plain
+        FK (no scene evaluation at all), else the pipelined armature-only path
+        (serial where B-Bones rebind)."""
         try:
-            if any(src.slots.has_bbones for src in self.sources):
+            poses = [direct_poses(src, self.frames) for src in self.sources] if direct else [None]
+            if all(p is not None for p in poses):
+                _direct(self.sources, self.frames, self.own, self.writers, report, poses)
+            elif any(src.slots.has_bbones for src in self.sources):
                 _serial(self.sources, self.frames, self.own, self.writers, report)
             else:
                 _pipelined(self.sources, self.frames, self.own, self.writers, report)
@@ -329,6 +334,160 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
             report.end()
     seconds = time.perf_counter() - start
     return job.finish(), seconds
+
+
+def _fcurves(id_block):
+    anim = id_block.animation_data
+    if anim is None or anim.action is None:
+        return []
+    action = anim.action
+    if hasattr(action, "fcurves"):
+        return list(action.fcurves)
+    return [fc for layer in action.layers for strip in layer.strips
+            for bag in strip.channelbags for fc in bag.fcurves]
+
+
+def direct_poses(src, frames):
+    """(F,S,4,4) slot pose matrices and the object-to-armature map, computed
+    from the armature's action for a plain FK rig, without evaluating the
+    scene; None when anything else could move the pose or the mesh
+    (constraints, drivers, NLA, object animation, IK chains, B-Bones, shape
+    keys, correctives, non-default inheritance or axis-angle rotations)."""
+    import re
+    arm, obj = src.armature, src.obj
+    if src.slots.has_bbones or src.shape is not None or len(obj.skinkit.correctives):
+        return None
+    if any(c.enabled for c in arm.skinkit.ik_chains):
+        return None
+    if arm.constraints or obj.constraints or (arm.parent is not None) or \
+            (obj.parent is not None and obj.parent != arm):
+        return None
+    for id_block in (arm, obj, arm.data, obj.data):
+        anim = id_block.animation_data
+        if anim is not None and (len(anim.drivers) or len(anim.nla_tracks)):
+            return None
+    if _fcurves(obj) or _fcurves(obj.data) or _fcurves(arm.data):
+        return None
+    channel = re.compile(r'^pose\.bones\["(.+)"\]\.(location|rotation_quaternion|rotation_euler|scale)$')
+    curves = {}
+    for fc in _fcurves(arm):
+        m = channel.match(fc.data_path)
+        if m is None:
+            return None  # the object itself, or anything else, is animated
+        curves[(m.group(1), m.group(2), fc.array_index)] = fc
+    for pb in arm.pose.bones:
+        if pb.constraints or pb.rotation_mode == 'AXIS_ANGLE' or not pb.bone.use_inherit_rotation \
+                or pb.bone.inherit_scale != 'FULL' or not pb.bone.use_local_location:
+            return None
+    count = len(frames)
+    poses = {}
+    for pb in arm.pose.bones:  # parents come first
+        def values(prop, size, current):
+            out = np.empty((count, size))
+            for i in range(size):
+                fc = curves.get((pb.name, prop, i))
+                out[:, i] = [fc.evaluate(f) for f in frames] if fc is not None else current[i]
+            return out
+        loc = values("location", 3, pb.location)
+        scale = values("scale", 3, pb.scale)
+        if pb.rotation_mode == 'QUATERNION':
+            rot = _quaternion_matrices(values("rotation_quaternion", 4, pb.rotation_quaternion))
+        else:
+            rot = _euler_matrices(values("rotation_euler", 3, pb.rotation_euler), pb.rotation_mode)
+        basis = np.zeros((count, 4, 4))
+        basis[:, :3, :3] = rot * scale[:, None, :]  # R @ diag(S)
+        basis[:, :3, 3] = loc
+        basis[:, 3, 3] = 1.0
+        rest = np.array(pb.bone.matrix_local)
+        if pb.parent is None:
+            poses[pb.name] = rest @ basis
+        else:
+            offset = np.linalg.inv(np.array(pb.parent.bone.matrix_local)) @ rest
+            poses[pb.name] = poses[pb.parent.name] @ offset @ basis
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    from .source import object_to_armature
+    to_armature = object_to_armature(obj.evaluated_get(depsgraph), arm.evaluated_get(depsgraph))
+    slot_pose = np.stack([poses[name] for name in src.bone_names], axis=1)
+    return slot_pose, to_armature
+
+
+def _quaternion_matrices(q):
+    """(F,3,3) rotations of (F,4) quaternions (w, x, y, z), normalized first
+    as Blender's pose evaluation does."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], 1)
+
+
+def _euler_matrices(e, order):
+    """(F,3,3) rotations of (F,3) Euler angles in Blender's order ('XYZ' means
+    X first, then Y, then Z: R = Rz Ry Rx)."""
+    c, s = np.cos(e), np.sin(e)
+    one, zero = np.ones(len(e)), np.zeros(len(e))
+    axes = {
+        "X": np.stack([np.stack([one, zero, zero], -1), np.stack([zero, c[:, 0], -s[:, 0]], -1),
+                       np.stack([zero, s[:, 0], c[:, 0]], -1)], 1),
+        "Y": np.stack([np.stack([c[:, 1], zero, s[:, 1]], -1), np.stack([zero, one, zero], -1),
+                       np.stack([-s[:, 1], zero, c[:, 1]], -1)], 1),
+        "Z": np.stack([np.stack([c[:, 2], -s[:, 2], zero], -1),
+                       np.stack([s[:, 2], c[:, 2], zero], -1), np.stack([zero, zero, one], -1)], 1),
+    }
+    out = axes[order[0]]
+    for axis in order[1:]:
+        out = axes[axis] @ out
+    return out
+
+
+def _direct(sources, frames, own, writers, report, poses):
+    """Deforms every frame from precomputed poses (no scene evaluation at
+    all) into one of two buffers while a writer thread writes the other."""
+    import queue
+    import threading
+    buffers = [{src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
+                for src in sources} for _ in range(2)]
+    for src in sources:
+        for m in set(own.values()):
+            src.prepare(m, src.obj.skinkit.blend_group)
+    work, free = queue.Queue(), queue.Queue()
+    free.put(0)
+    free.put(1)
+    failure = []
+
+    def write():
+        try:
+            while True:
+                k = work.get()
+                if k is None:
+                    return
+                for src in sources:
+                    writers[src.obj.name].write(buffers[k][src.obj.name])
+                free.put(k)
+        except BaseException as e:
+            failure.append(e)
+            free.put(-1)
+
+    writer = threading.Thread(target=write, name="SkinKit bake writer")
+    writer.start()
+    try:
+        for i in range(len(frames)):
+            k = free.get()
+            if k < 0 or failure:
+                break
+            for src, (pose, to_armature) in zip(sources, poses):
+                name = src.obj.name
+                src.deform(own[name], (pose[i], to_armature, None), buffers[k][name],
+                           dqs_scale=dqs_scale_mode(src.obj.skinkit))
+            work.put(k)
+            if report is not None:
+                report(i + 1)
+    finally:
+        work.put(None)
+        writer.join()
+    if failure:
+        raise failure[0]
 
 
 def _serial(sources, frames, own, writers, report):
