@@ -14,15 +14,12 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import bake  # noqa: E402
 from skinkit.core import point_cache  # noqa: E402
 
 
 def blender_subdivided(obj, cage, levels):
     """Blender's Subdivision Surface of a copy of obj's topology at cage."""
     mesh = obj.data.copy()
-    if mesh.shape_keys is not None:
-        pass
     other = bpy.data.objects.new("BlenderSubsurf", mesh)
     bpy.context.scene.collection.objects.link(other)
     mesh.vertices.foreach_set("co", cage.astype(np.float32).reshape(-1))
