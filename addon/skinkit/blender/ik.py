@@ -20,35 +20,28 @@ from mathutils import Matrix, Quaternion, Vector
 
 from ..core import ik as core_ik
 
-_fk = {}  # (armature name, bone name) -> FK matrix_basis for bones without keys
-
-
-def _bone_animated(arm, bone_name):
-    anim = arm.animation_data
-    if anim is None or anim.action is None:
-        return False
-    prefix = 'pose.bones["%s"].' % bone_name
-    fcurves = getattr(anim.action, "fcurves", None)
-    if fcurves is None:  # 5.0 layered actions: look through the channelbags
-        fcurves = [fc for layer in anim.action.layers for strip in layer.strips
-                   for bag in strip.channelbags for fc in bag.fcurves]
-    return any(fc.data_path.startswith(prefix + "rotation") for fc in fcurves)
+_fk = {}       # (armature name, bone name) -> the FK matrix_basis under the IK
+_written = {}  # (armature name, bone name) -> the matrix_basis IK last wrote
 
 
 def _fk_basis(arm, pb):
-    """The FK matrix_basis of pb: as animated (the animation system set it
-    this frame), or as it was before the chain first wrote it."""
+    """The FK matrix_basis of pb: what it holds now, unless that is what IK
+    itself wrote last (then the FK it was solved from). So animation, a user
+    posing the bone, and undo all count as new FK, and solving again from
+    IK's own output never happens (which would drift and never settle)."""
     key = (arm.name, pb.name)
-    if _bone_animated(arm, pb.name):
-        return pb.matrix_basis.copy()
-    if key not in _fk:
-        _fk[key] = pb.matrix_basis.copy()
+    current = pb.matrix_basis
+    written = _written.get(key)
+    if written is None or key not in _fk or not _close(current, written, 1e-5):
+        _fk[key] = current.copy()
     return _fk[key]
 
 
 def forget_fk(arm):
     for key in [k for k in _fk if k[0] == arm.name]:
         del _fk[key]
+    for key in [k for k in _written if k[0] == arm.name]:
+        del _written[key]
 
 
 def _point(obj, bone_name, arm):
@@ -177,9 +170,13 @@ def update_armature(arm):
         status[key] = "" if reached else "target out of reach"
         for name, basis in ((chain.upper, basis_up), (chain.lower, basis_lo)):
             pb = arm.pose.bones[name]
-            if not _close(pb.matrix_basis, basis):
-                pb.matrix_basis = basis  # tags the armature for Blender's next evaluation
-                written.add(name)
+            key = (arm.name, name)
+            last = _written.get(key)
+            if last is not None and _close(last, basis, 1e-9) and _close(pb.matrix_basis, last, 1e-5):
+                continue  # already showing this solution
+            pb.matrix_basis = basis  # tags the armature for Blender's next evaluation
+            _written[key] = basis.copy()
+            written.add(name)
     return _solved_pose(arm, written) if written else {}
 
 
