@@ -9,6 +9,7 @@ add_executable(skinkit_cpp_tests
   cpp/test_skinning.cpp
   cpp/test_capi.cpp
   cpp/test_methods.cpp
+  cpp/test_parallel.cpp
   cpp/test_cor.cpp
   cpp/test_ik.cpp)
 target_include_directories(skinkit_cpp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp)

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <condition_variable>
 #include <cstdlib>
+#include <exception>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -36,6 +37,13 @@ class Pool {
     std::unique_lock<std::mutex> lock(mutex_);
     done_.wait(lock, [this] { return pending_ == 0; });
     fn_ = nullptr;
+    // A chunk that threw (out of memory, say): rethrown here, on the
+    // caller's thread, once every chunk has finished.
+    if (error_) {
+      std::exception_ptr e = error_;
+      error_ = nullptr;
+      std::rethrow_exception(e);
+    }
   }
 
   ~Pool() {
@@ -64,7 +72,13 @@ class Pool {
   void run_chunk(int32_t index) {
     const int64_t begin = n_ * index / chunks_;
     const int64_t end = n_ * (index + 1) / chunks_;
-    if (begin < end) (*fn_)(begin, end);
+    if (begin >= end) return;
+    try {
+      (*fn_)(begin, end);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex_);
+      if (!error_) error_ = std::current_exception();
+    }
   }
 
   void work(int32_t index, uint64_t seen) {
@@ -83,6 +97,8 @@ class Pool {
   }
 
   std::mutex run_mutex_;
+  std::mutex error_mutex_;
+  std::exception_ptr error_;
   std::mutex mutex_;
   std::condition_variable wake_, done_;
   std::vector<std::thread> workers_;
@@ -111,7 +127,7 @@ void parallel_for(int64_t n, int64_t min_chunk, int32_t threads,
   const int64_t by_size = std::max<int64_t>(1, n / std::max<int64_t>(1, min_chunk));
   const int32_t chunks = static_cast<int32_t>(std::min<int64_t>(threads, by_size));
   if (chunks <= 1) {
-    fn(0, n);
+    fn(0, n);  // exceptions propagate to the caller as they are
     return;
   }
   Pool::instance().run(n, chunks, fn);

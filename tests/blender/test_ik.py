@@ -189,6 +189,27 @@ def test_bake_to_sparse_keys_within_the_error_bound():
         assert np.linalg.norm(got - solved[f], axis=1).max() <= tolerance * 1.01, f
 
 
+def test_fk_ik_blend_settles_and_euler_keys_outside_the_bake_are_not_lost():
+    obj, arm, target, pole, chain = leg()
+    bpy.context.scene.frame_set(12)
+    chain.weight = 0.5
+    place(target, Vector((0.4, 0.3, 1.3)))
+    first = [pb.matrix_basis.copy() for pb in arm.pose.bones]
+    for _ in range(4):  # repeated updates without a change: the pose stays
+        bpy.context.view_layer.update()
+        assert ik.update_armature(arm) == {}
+    for pb, m in zip(arm.pose.bones, first):
+        assert max(abs(a - b) for ra, rb in zip(pb.matrix_basis, m) for a, b in zip(ra, rb)) < 1e-5
+    # A chain bone animated in Euler outside the range: a clear refusal, keys kept.
+    upper = arm.pose.bones["Upper"]
+    upper.rotation_mode = 'XYZ'
+    upper.keyframe_insert("rotation_euler", frame=40)
+    keys = sum(len(fc.keyframe_points) for fc in harness.fcurves(arm))
+    harness.select_only(arm)
+    harness.expect_error(lambda: bpy.ops.skinkit.bake_ik(use_scene_range=True), "outside frames")
+    assert sum(len(fc.keyframe_points) for fc in harness.fcurves(arm)) == keys
+
+
 def test_broken_chain_gives_a_message_and_changes_nothing():
     obj, arm, target, pole, chain = leg()
     chain.lower = "Nope"

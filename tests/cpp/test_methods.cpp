@@ -343,9 +343,13 @@ TEST(Methods, NormalsAndTangentsStayUnitAndPerpendicular) {
 }
 
 TEST(Methods, EveryInstructionSetMatchesTheScalarBaselineAndThreadsDoNotChangeBits) {
-  const Scene s = make_scene(40000, true);  // > 2 chunks of the thread pool
-  BoundSkin skin = bind_scene(s);
   int compared = 0;
+  // Unscaled bones and a rigid space reach the rigid kernels (8 vertices per
+  // step); scaled ones the general kernels. 40003 vertices: chunks of the
+  // pool, 8-vertex blocks and a remainder.
+  for (bool scaled : {false, true}) {
+  const Scene s = make_scene(40003, scaled);
+  BoundSkin skin = bind_scene(s);
   for (const glm::dmat4& pre : spaces())
     for (Method m : kMethods)
       for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot}) {
@@ -364,7 +368,8 @@ TEST(Methods, EveryInstructionSetMatchesTheScalarBaselineAndThreadsDoNotChangeBi
           ++compared;
         }
       }
-  EXPECT_GE(compared, 16);
+  }
+  EXPECT_GE(compared, 32);
 }
 
 TEST(Methods, MissingPerVertexDataAndUnsupportedIsaAreClearErrors) {

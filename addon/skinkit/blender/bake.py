@@ -249,26 +249,28 @@ class BakeJob:
             raise
 
     def step(self, count):
-        """Bakes the next `count` frames; returns True when all are done."""
+        """Bakes the next `count` frames; returns True when all are done.
+        The modifiers are muted only inside the call, so between steps (a
+        modal operator hands control back to Blender) a save, an undo push or
+        a file load sees the scene as the user left it."""
         try:
-            if self._muted is None:
-                self._muted = modifiers_muted([src.obj for src in self.sources])
-                self._muted.__enter__()
+            if not hasattr(self, "_outs"):
                 for src in self.sources:
                     for m in set(self.own.values()):
                         src.prepare(m, src.obj.skinkit.blend_group)
                 self._outs = {src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
                               for src in self.sources}
             scene = bpy.context.scene
-            for frame in self.frames[self.done:self.done + count]:
-                scene.frame_set(frame)
-                depsgraph = bpy.context.evaluated_depsgraph_get()
-                for src in self.sources:
-                    name = src.obj.name
-                    src.deform(self.own[name], src.frame_inputs(depsgraph), self._outs[name],
-                               dqs_scale=dqs_scale_mode(src.obj.skinkit))
-                    self.writers[name].write(self._outs[name])
-                self.done += 1
+            with modifiers_muted([src.obj for src in self.sources]):
+                for frame in self.frames[self.done:self.done + count]:
+                    scene.frame_set(frame)
+                    depsgraph = bpy.context.evaluated_depsgraph_get()
+                    for src in self.sources:
+                        name = src.obj.name
+                        src.deform(self.own[name], src.frame_inputs(depsgraph), self._outs[name],
+                                   dqs_scale=dqs_scale_mode(src.obj.skinkit))
+                        self.writers[name].write(self._outs[name])
+                    self.done += 1
             return self.done >= len(self.frames)
         except BaseException:
             self.cancel()
@@ -337,12 +339,16 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
 
 
 def _fcurves(id_block):
+    """The F-curves that animate id_block, or None when they cannot be read
+    simply (a layered action with several slots, 5.0)."""
     anim = id_block.animation_data
     if anim is None or anim.action is None:
         return []
     action = anim.action
     if hasattr(action, "fcurves"):
         return list(action.fcurves)
+    if len(getattr(action, "slots", ())) > 1:
+        return None
     return [fc for layer in action.layers for strip in layer.strips
             for bag in strip.channelbags for fc in bag.fcurves]
 
@@ -360,19 +366,21 @@ def direct_poses(src, frames):
     if any(c.enabled for c in arm.skinkit.ik_chains):
         return None
     if arm.constraints or obj.constraints or (arm.parent is not None) or \
-            (obj.parent is not None and obj.parent != arm):
+            (obj.parent is not None and (obj.parent != arm or obj.parent_type != 'OBJECT')):
         return None
     for id_block in (arm, obj, arm.data, obj.data):
         anim = id_block.animation_data
         if anim is not None and (len(anim.drivers) or len(anim.nla_tracks)):
             return None
-    if _fcurves(obj) or _fcurves(obj.data) or _fcurves(arm.data):
+    if any(_fcurves(i) is None or _fcurves(i) for i in (obj, obj.data, arm.data)):
+        return None
+    if _fcurves(arm) is None:
         return None
     channel = re.compile(r'^pose\.bones\["(.+)"\]\.(location|rotation_quaternion|rotation_euler|scale)$')
     curves = {}
     for fc in _fcurves(arm):
         m = channel.match(fc.data_path)
-        if m is None:
+        if m is None or fc.mute or not fc.is_valid or (fc.group is not None and fc.group.mute):
             return None  # the object itself, or anything else, is animated
         curves[(m.group(1), m.group(2), fc.array_index)] = fc
     for pb in arm.pose.bones:
@@ -510,23 +518,22 @@ def _pipelined(sources, frames, own, writers, report):
     failure = []
 
     def consume():
-        outs = {src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
-                for src in sources}
         try:
             while True:
                 item = work.get()
                 if item is None:
                     return
-                for src, inputs in zip(sources, item):
-                    name = src.obj.name
-                    src.deform(own[name], inputs, outs[name],
-                               dqs_scale=dqs_scale_mode(src.obj.skinkit))
+                for src, (name, mode, inputs) in zip(sources, item):
+                    src.deform(own[name], inputs, outs[name], dqs_scale=mode)
                     writers[name].write(outs[name])
         except BaseException as e:  # reported on the main thread
             failure.append(e)
             while work.get() is not None:  # drain so the producer never blocks
                 pass
 
+    # Everything bpy the worker needs is read here, on the main thread.
+    outs = {src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32) for src in sources}
+    modes = {src.obj.name: dqs_scale_mode(src.obj.skinkit) for src in sources}
     worker = threading.Thread(target=consume, name="SkinKit bake")
     worker.start()
     scene = bpy.context.scene
@@ -547,7 +554,9 @@ def _pipelined(sources, frames, own, writers, report):
                     weights = src.corrective_weights
                     if shape is not None:
                         shape = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in shape)
-                    item.append(_FrameInputs(pose.copy(), to_armature.copy(), shape, weights))
+                    name = src.obj.name
+                    item.append((name, modes[name], _FrameInputs(
+                        pose.copy(), to_armature.copy(), shape, weights, src.correctives)))
                 work.put(item)
                 if report is not None:
                     report(i + 1)
@@ -559,11 +568,13 @@ def _pipelined(sources, frames, own, writers, report):
 
 
 class _FrameInputs(tuple):
-    """(pose, to_armature, shape state) plus the frame's corrective weights."""
+    """(pose, to_armature, shape state) plus the frame's correctives and
+    their weights (the pair that goes together, for a worker thread)."""
 
-    def __new__(cls, pose, to_armature, shape, weights):
+    def __new__(cls, pose, to_armature, shape, weights, correctives=None):
         self = super().__new__(cls, (pose, to_armature, shape))
         self.weights = weights
+        self.correctives = correctives
         return self
 
 

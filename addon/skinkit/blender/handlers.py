@@ -33,8 +33,20 @@ def _run(scene, depsgraph, structure, fast_read=False):
             import traceback
             traceback.print_exc()
         runtime.update_scene(scene, depsgraph, structure, fast_read, solved)
+        if solved and not bpy.app.background and not bpy.app.timers.is_registered(_reskin):
+            # Blender evaluates the written pose after this handler (with the
+            # constraints the Python-composed pose leaves out) without calling
+            # it again: skin once more from that evaluation.
+            bpy.app.timers.register(_reskin, first_interval=0.0)
     finally:
         _busy = False
+
+
+def _reskin():
+    scene = bpy.context.scene
+    if scene is not None:
+        run_now(scene)
+    return None  # once
 
 
 def run_now(scene):
@@ -63,11 +75,14 @@ def _rebuild_all(fast_read):
 
 @persistent
 def on_load(*_args):
+    runtime.suspended = False  # a bake interrupted by the load never resumes
+    ik.forget_all()
     _rebuild_all(fast_read=True)  # outside any evaluation: the fast weight reader is safe
 
 
 @persistent
 def on_undo(*_args):
+    ik.forget_all()  # undo may have restored other poses: they are the FK now
     _rebuild_all(fast_read=False)  # adds no data while the undo system restores it
 
 

@@ -37,6 +37,12 @@ def _fk_basis(arm, pb):
     return _fk[key]
 
 
+def forget_all():
+    _fk.clear()
+    _written.clear()
+    status.clear()
+
+
 def forget_fk(arm):
     for key in [k for k in _fk if k[0] == arm.name]:
         del _fk[key]
@@ -196,17 +202,21 @@ def update_scene(scene):
 # --- bake -------------------------------------------------------------------
 
 def _joint_positions(arm, chain, bases_up, bases_lo, frames_up):
-    """World positions (F,3,3: root, mid, end) of the chain from per-frame
-    bases and parent frames."""
+    """World positions (F,5,3) that pin the chain's pose from per-frame bases
+    and parent frames: root, mid and end, and a point off each bone's axis
+    (half its length along its local X), so that bone roll counts too."""
     upper, lower = arm.pose.bones[chain.upper], arm.pose.bones[chain.lower]
     offset_lo = upper.bone.matrix_local.inverted() @ lower.bone.matrix_local
     tip = Vector((0.0, lower.bone.length, 0.0))
+    side_up = Vector((0.5 * upper.bone.length, 0.0, 0.0))
+    side_lo = Vector((0.5 * lower.bone.length, 0.0, 0.0))
     out = []
     for world, frame, b_up, b_lo in zip(frames_up[1], frames_up[0], bases_up, bases_lo):
         pose_up = frame @ b_up
         pose_lo = pose_up @ offset_lo @ b_lo
         out.append([tuple(world @ pose_up.translation), tuple(world @ pose_lo.translation),
-                    tuple(world @ (pose_lo @ tip))])
+                    tuple(world @ (pose_lo @ tip)), tuple(world @ (pose_up @ side_up)),
+                    tuple(world @ (pose_lo @ side_lo))])
     return np.array(out)
 
 
@@ -254,6 +264,16 @@ def bake(arm, chain, frame_start, frame_end, tolerance, progress=None):
     needed keys only, and turns the chain off. Returns (frames, kept)."""
     scene = bpy.context.scene
     frames = list(range(frame_start, frame_end + 1))
+    for name in (chain.upper, chain.lower):
+        if arm.pose.bones[name].rotation_mode != 'QUATERNION':
+            outside = [kp.co[0] for fc in _bone_fcurves(arm, [name]) if "rotation" in fc.data_path
+                       for kp in fc.keyframe_points
+                       if not frame_start - 1e-6 <= kp.co[0] <= frame_end + 1e-6]
+            if outside:
+                raise ValueError("Bake IK writes quaternion keys, but '%s' is animated in %s "
+                                 "outside frames %d-%d (frame %g): bake its whole range, or set "
+                                 "it to Quaternion first" % (name, arm.pose.bones[name].rotation_mode,
+                                                             frame_start, frame_end, outside[0]))
     bases_up, bases_lo, parent_frames, worlds = [], [], [], []
     if progress is not None:
         progress.progress_begin(0, len(frames))

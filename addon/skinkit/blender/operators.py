@@ -227,8 +227,12 @@ class SKINKIT_OT_bake_ik(bpy.types.Operator):
             self.report({'ERROR'}, "The frame range is empty (%d-%d)" % (start, end))
             return {'CANCELLED'}
         wm = context.window_manager
-        frames, kept = ik.bake(arm, chain, start, end, self.tolerance,
-                               progress=wm if wm and wm.windows else None)
+        try:
+            frames, kept = ik.bake(arm, chain, start, end, self.tolerance,
+                                   progress=wm if wm and wm.windows else None)
+        except ValueError as e:
+            self.report({'ERROR'}, str(e))
+            return {'CANCELLED'}
         self.report({'INFO'}, "Baked '%s' over frames %d-%d: kept %d of %d keys per bone"
                     % (chain.name, start, end, len(kept), len(frames)))
         return {'FINISHED'}
@@ -311,18 +315,22 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         import time
         wm = context.window_manager
         if event.type == 'ESC':
-            self._end_modal(context)
-            self._job.cancel()
+            self.cancel(context)
             self.report({'WARNING'}, "Bake cancelled; no file was written")
             return {'CANCELLED'}
         if event.type != 'TIMER':
-            return {'PASS_THROUGH'}
+            # Editing, saving or loading files while the bake holds the
+            # objects would bake something else: only viewing goes through.
+            if event.type in {'MIDDLEMOUSE', 'WHEELUPMOUSE', 'WHEELDOWNMOUSE', 'MOUSEMOVE',
+                              'TRACKPADPAN', 'TRACKPADZOOM'}:
+                return {'PASS_THROUGH'}
+            return {'RUNNING_MODAL'}
         try:
             tick = time.perf_counter()
             done = False
             while not done and time.perf_counter() - tick < 0.1:
                 done = self._job.step(1)
-        except (BindError, ValueError, OSError) as e:
+        except Exception as e:  # the job has removed its partial files
             self._end_modal(context)
             self.report({'ERROR'}, str(e))
             return {'CANCELLED'}
@@ -335,9 +343,18 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         self._end_modal(context)
         return self._finish(context, None)
 
+    def cancel(self, context):
+        """Blender calls this too when the operator is stopped (a file load,
+        closing the window): no partial file, the scene as it was."""
+        self._end_modal(context)
+        self._job.cancel()
+
     def _end_modal(self, context):
+        if getattr(self, "_timer", None) is None:
+            return
         wm = context.window_manager
         wm.event_timer_remove(self._timer)
+        self._timer = None
         wm.progress_end()
         if context.area:
             context.area.header_text_set(None)

@@ -240,23 +240,26 @@ class DeformSource:
             from_armature = np.linalg.inv(to_armature)
         except np.linalg.LinAlgError:
             raise BindError("'%s' or its armature has a zero scale" % self.obj.name) from None
-        rest = self.frame_rest(shape_state, weights=getattr(inputs, "weights", None))
+        rest = self.frame_rest(shape_state, weights=getattr(inputs, "weights", None),
+                               evaluated=getattr(inputs, "correctives", None))
         self.skin.deform(method, pose, to_armature, from_armature, out=out, rest_positions=rest,
                          dqs_scale=dqs_scale)
         return out
 
-    def frame_rest(self, shape_state, without=(), weights=None):
+    def frame_rest(self, shape_state, without=(), weights=None, evaluated=None):
         """This frame's undeformed shape: the rest positions after shape keys
         and correctives (leaving out the correctives named in `without`), or
-        None when that is the bound rest shape. weights: the correctives'
-        weights of that frame (default: the last frame_inputs')."""
+        None when that is the bound rest shape. weights, evaluated: that
+        frame's corrective weights and the Correctives they belong to
+        (default: the last frame_inputs')."""
         rest = self.shape.rest(shape_state) if shape_state is not None else None
-        w = self.corrective_weights if weights is None else weights
-        if w is not None:
+        if weights is None:
+            weights, evaluated = self.corrective_weights, self.correctives
+        w = weights
+        if w is not None and evaluated is not None:
             if without:
-                w = np.array([0.0 if n in without else x
-                              for n, x in zip(self.correctives.names, w)])
-            rest = self.correctives.apply(self.rest if rest is None else rest, w)
+                w = np.array([0.0 if n in without else x for n, x in zip(evaluated.names, w)])
+            rest = evaluated.apply(self.rest if rest is None else rest, w)
         return rest
 
     def vertex_matrices(self, method, inputs, dqs_scale="two_phase"):

@@ -19,8 +19,10 @@ int32_t default_thread_count();
 
 // Runs fn(begin, end) over [0, n) in at most `threads` chunks (threads <= 0:
 // default_thread_count()), each at least `min_chunk` items (a short loop runs
-// on the calling thread alone). fn must not throw; it runs concurrently with
-// itself on disjoint ranges. Not reentrant: fn must not call parallel_for.
+// on the calling thread alone). fn runs concurrently with itself on disjoint
+// ranges; if a chunk throws, the first exception is rethrown on the calling
+// thread after every chunk has finished. Not reentrant: fn must not call
+// parallel_for.
 void parallel_for(int64_t n, int64_t min_chunk, int32_t threads,
                   const std::function<void(int64_t, int64_t)>& fn);
 
