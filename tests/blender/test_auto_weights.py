@@ -115,6 +115,11 @@ def test_options_locked_groups_selected_bones_and_mirror():
     harness.select_only(obj)
     assert bpy.ops.skinkit.auto_weights(keep_locked=True) == {'FINISHED'}
     np.testing.assert_array_equal(aw.dense_weights(obj, ["Head"]), before)
+    # The others share what the locked group leaves: every vertex still sums to
+    # one, up to half a step of 1/16384 (the others' units) around the locked
+    # group's own float weights.
+    deform = [b.name for b in rig.data.bones if b.use_deform]
+    np.testing.assert_allclose(aw.dense_weights(obj, deform).sum(1), 1.0, atol=0.5 / 16384 + 1e-7)
     # Selected bones only: other groups untouched.
     locked.lock_weight = False
     others = aw.dense_weights(obj, ["Spine", "Chest"])

@@ -98,12 +98,15 @@ def _top_k(dense, k):
     return order.astype(np.int32), w.astype(np.float32)
 
 
-def quantize(weights):
-    """(V,K) weights summing to one -> integer units of 1/_QUANTUM summing
-    exactly to _QUANTUM per vertex (largest remainder)."""
-    scaled = weights.astype(np.float64) * _QUANTUM
+def quantize(weights, totals=None):
+    """(V,K) weights -> integer units of 1/_QUANTUM summing exactly to
+    round(totals * _QUANTUM) per vertex (totals (V,), default one; largest
+    remainder)."""
+    totals = np.ones(len(weights)) if totals is None else np.asarray(totals, dtype=np.float64)
+    scaled = weights.astype(np.float64) * (totals * _QUANTUM)[:, None]
     units = np.floor(scaled).astype(np.int64)
-    missing = _QUANTUM - units.sum(1)
+    target = np.round(totals * _QUANTUM).astype(np.int64)
+    missing = target - units.sum(1)
     remainder = scaled - units
     order = np.argsort(-remainder, axis=1, kind="stable")
     for j in range(weights.shape[1]):
@@ -113,10 +116,11 @@ def quantize(weights):
     return units
 
 
-def write_groups(obj, names, indices, weights, keep_locked=True):
-    """Replaces the vertex groups of `names` with the weights; locked groups
-    stay as they are when keep_locked. Returns the names skipped."""
-    units = quantize(weights)
+def write_groups(obj, names, indices, weights, keep_locked=True, totals=None):
+    """Replaces the vertex groups of `names` with the weights (each vertex's
+    summing to totals, default one); locked groups stay as they are when
+    keep_locked. Returns the names skipped."""
+    units = quantize(weights, totals)
     skipped = []
     count = len(obj.data.vertices)
     everyone = list(range(count))
@@ -154,6 +158,18 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
         raise BindError("'%s' is linked from a library: make it local first" % obj.name)
     arm = find_armature(obj, context)
     names, heads, tails = bone_segments(obj, arm, only_selected)
+    # Locked groups keep their weights: the others share what they leave.
+    locked = [n for n in names if keep_locked and n in obj.vertex_groups
+              and obj.vertex_groups[n].lock_weight]
+    keep = [i for i, n in enumerate(names) if n not in locked]
+    if not keep:
+        raise BindError("Every deform bone's vertex group of '%s' is locked" % obj.name)
+    locked_total = None
+    if locked:
+        from .weights import dense_weights
+        dense = dense_weights(obj, locked)
+        locked_total = np.clip(sum(dense[n] for n in locked), 0.0, 1.0)
+        names, heads, tails = [names[i] for i in keep], heads[keep], tails[keep]
     co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
     mesh.vertices.foreach_get("co", co)
     positions = co.reshape(-1, 3)
@@ -182,7 +198,8 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
         np.put_along_axis(dense, indices, weights, 1)
         dense, mirrored = _mirror(dense, positions, names)
         indices, weights = _top_k(dense, k)
-    skipped = write_groups(obj, names, indices, weights, keep_locked)
+    skipped = write_groups(obj, names, indices, weights, keep_locked,
+                           None if locked_total is None else 1.0 - locked_total) + locked
     if not any(m.type == 'ARMATURE' and m.object == arm for m in obj.modifiers):
         mod = obj.modifiers.new("Armature", 'ARMATURE')
         mod.object = arm
