@@ -171,14 +171,8 @@ def max_errors(obj, frame_list):
 
 def fcurves(id_block):
     """The F-curves of an ID's action (layered actions of 5.0 included)."""
-    anim = id_block.animation_data
-    if anim is None or anim.action is None:
-        return []
-    action = anim.action
-    if hasattr(action, "fcurves"):
-        return list(action.fcurves)
-    return [fc for layer in action.layers for strip in layer.strips
-            for bag in strip.channelbags for fc in bag.fcurves]
+    from skinkit.blender import compat
+    return compat.action_fcurves(id_block) or []
 
 
 def expect_error(fn, needle):

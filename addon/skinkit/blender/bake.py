@@ -339,18 +339,8 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
 
 
 def _fcurves(id_block):
-    """The F-curves that animate id_block, or None when they cannot be read
-    simply (a layered action with several slots, 5.0)."""
-    anim = id_block.animation_data
-    if anim is None or anim.action is None:
-        return []
-    action = anim.action
-    if hasattr(action, "fcurves"):
-        return list(action.fcurves)
-    if len(getattr(action, "slots", ())) > 1:
-        return None
-    return [fc for layer in action.layers for strip in layer.strips
-            for bag in strip.channelbags for fc in bag.fcurves]
+    from . import compat
+    return compat.action_fcurves(id_block)
 
 
 def direct_poses(src, frames):

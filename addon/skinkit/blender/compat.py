@@ -179,3 +179,19 @@ def edge_creases(mesh):
     mesh.edges.foreach_get("vertices", edges)
     keep = weights > 0
     return edges.reshape(-1, 2)[keep], weights[keep]
+
+
+def action_fcurves(id_block):
+    """The F-curves of id_block's action (Action.fcurves up to 4.x; the
+    channel bags of a layered action from 5.0), or None when a layered
+    action has several slots (which F-curves apply is then not simple)."""
+    anim = id_block.animation_data
+    if anim is None or anim.action is None:
+        return []
+    action = anim.action
+    if hasattr(action, "fcurves"):
+        return list(action.fcurves)
+    if len(getattr(action, "slots", ())) > 1:
+        return None
+    return [fc for layer in action.layers for strip in layer.strips
+            for bag in strip.channelbags for fc in bag.fcurves]

@@ -204,6 +204,17 @@ def _active(obj):
         else None
 
 
+def _has_active(context):
+    obj = context.object
+    return obj is not None and obj.type == 'MESH' and _active(obj) is not None
+
+
+def _key_block(obj, entry):
+    """The shape key holding entry's delta, or None."""
+    keys = obj.data.shape_keys
+    return keys.key_blocks.get(correctives.key_name(entry.name)) if keys else None
+
+
 class SKINKIT_OT_corrective_edit(bpy.types.Operator):
     """Pose the rig as the corrective's sample pose and make a copy to sculpt it again"""
     bl_idname = "skinkit.corrective_edit"
@@ -238,15 +249,12 @@ class SKINKIT_OT_corrective_remove(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        obj = context.object
-        return obj is not None and obj.type == 'MESH' and _active(obj) is not None
+        return _has_active(context)
 
     def execute(self, context):
         obj = context.object
         s = obj.skinkit
-        entry = _active(obj)
-        keys = obj.data.shape_keys
-        block = keys.key_blocks.get(correctives.key_name(entry.name)) if keys else None
+        block = _key_block(obj, _active(obj))
         if block is not None:
             obj.shape_key_remove(block)
         s.correctives.remove(s.corrective_active)
@@ -264,16 +272,14 @@ class SKINKIT_OT_corrective_mirror(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        obj = context.object
-        return obj is not None and obj.type == 'MESH' and _active(obj) is not None
+        return _has_active(context)
 
     def execute(self, context):
         obj = context.object
         s = obj.skinkit
         entry = _active(obj)
         mesh = obj.data
-        keys = mesh.shape_keys
-        block = keys.key_blocks.get(correctives.key_name(entry.name)) if keys else None
+        block = _key_block(obj, entry)
         if block is None:
             self.report({'ERROR'}, "The shape key of '%s' is missing" % entry.name)
             return {'CANCELLED'}

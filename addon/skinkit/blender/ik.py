@@ -315,15 +315,9 @@ def bake(arm, chain, frame_start, frame_end, tolerance, progress=None):
 
 
 def _bone_fcurves(arm, bone_names):
-    action = arm.animation_data.action if arm.animation_data else None
-    if action is None:
-        return []
-    fcurves = getattr(action, "fcurves", None)
-    if fcurves is None:  # 5.0 layered actions
-        fcurves = [fc for layer in action.layers for strip in layer.strips
-                   for bag in strip.channelbags for fc in bag.fcurves]
+    from . import compat
     prefixes = tuple('pose.bones["%s"].' % n for n in bone_names)
-    return [fc for fc in fcurves if fc.data_path.startswith(prefixes)]
+    return [fc for fc in (compat.action_fcurves(arm) or []) if fc.data_path.startswith(prefixes)]
 
 
 def _clear_keys(arm, bone_names, frame_start, frame_end):
