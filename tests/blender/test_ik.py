@@ -210,6 +210,24 @@ def test_fk_ik_blend_settles_and_euler_keys_outside_the_bake_are_not_lost():
     assert sum(len(fc.keyframe_points) for fc in harness.fcurves(arm)) == keys
 
 
+def test_constraints_on_chain_bones_reach_the_skin_at_the_next_update():
+    obj, arm, target, pole, chain = leg()
+    c = arm.pose.bones["Lower"].constraints.new('LIMIT_ROTATION')
+    c.use_limit_x, c.min_x, c.max_x = True, -0.3, 0.3
+    c.owner_space = 'LOCAL'
+    place(target, Vector((0.5, 0.3, 1.2)))
+    # In the update that solved the chain the skin follows the plain parent
+    # rule; in a window a timer then skins Blender's evaluation of the written
+    # pose, constraint included. That timer's call:
+    from skinkit.blender import handlers
+    bpy.context.evaluated_depsgraph_get()
+    handlers._reskin()
+    diag = harness.bbox_diagonal(harness.rest_positions(obj))
+    err = np.linalg.norm(harness.evaluated_positions(obj) - harness.armature_modifier_now(obj),
+                         axis=1).max() / diag
+    assert err < 1e-5, err
+
+
 def test_broken_chain_gives_a_message_and_changes_nothing():
     obj, arm, target, pole, chain = leg()
     chain.lower = "Nope"
