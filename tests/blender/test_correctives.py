@@ -98,22 +98,24 @@ def test_two_correctives_with_different_drivers_each_exact_at_its_pose():
         assert err < 1e-5, (name, err)
 
 
-def test_exact_with_scaled_bones_in_two_phase_dqs():
-    harness.open_fixture("01_bend_tube")
-    obj = bpy.data.objects["Tube"]
-    arm = bpy.data.objects["Armature"]
-    harness.bind(obj)
-    obj.skinkit.method = 'DQS'
-    obj.skinkit.dqs_scale = 'TWO_PHASE'
-    bpy.context.scene.frame_set(20)
-    arm.pose.bones["Lower"].scale = (1.3, 0.8, 1.2)
-    bpy.context.view_layer.update()
-    target, goal = sculpted_target(obj)
-    harness.select_only(obj)
-    assert bpy.ops.skinkit.add_corrective(target_object=target.name, name="Scaled") == {'FINISHED'}
-    diag = harness.bbox_diagonal(harness.rest_positions(obj))
-    err = np.linalg.norm(harness.evaluated_positions(obj) - goal, axis=1).max() / diag
-    assert err < 1e-5, err
+def test_exact_with_scaled_bones_in_both_dqs_scale_rules():
+    for rule in ('TWO_PHASE', 'PIVOT'):
+        harness.open_fixture("01_bend_tube")
+        obj = bpy.data.objects["Tube"]
+        arm = bpy.data.objects["Armature"]
+        harness.bind(obj)
+        obj.skinkit.method = 'DQS'
+        obj.skinkit.dqs_scale = rule
+        bpy.context.scene.frame_set(20)
+        arm.pose.bones["Lower"].scale = (1.3, 0.8, 1.2)
+        bpy.context.view_layer.update()
+        target, goal = sculpted_target(obj)
+        harness.select_only(obj)
+        assert bpy.ops.skinkit.add_corrective(target_object=target.name, name="Scaled") == \
+            {'FINISHED'}
+        diag = harness.bbox_diagonal(harness.rest_positions(obj))
+        err = np.linalg.norm(harness.evaluated_positions(obj) - goal, axis=1).max() / diag
+        assert err < 1e-5, (rule, err)
 
 
 def test_sculpt_apply_edit_mirror_and_save():

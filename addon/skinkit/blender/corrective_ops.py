@@ -81,8 +81,25 @@ def add_corrective(obj, target, name, drivers=None):
         raise BindError("Corrective '%s' has no weight at its own pose" % name)
     base = source.frame_rest(inputs[2], without={name})
     base = source.rest if base is None else base
-    matrices = source.vertex_matrices(s.method, inputs, dqs_scale_mode(s))
-    delta = psd.invert(matrices, goal, base) / weight
+    mode = dqs_scale_mode(s)
+    matrices = source.vertex_matrices(s.method, inputs, mode)
+    delta = psd.invert(matrices, goal, base)
+    # Where the map depends on the vertex itself (DQS Pivot with scaled bones:
+    # the translation follows the point), refine: p += A^-1 (goal - f(p)). The
+    # linear part A does not depend on the point, so this converges at once.
+    pose, to_armature, _ = inputs
+    from_armature = np.linalg.inv(to_armature)
+    linear = matrices[:, :, :3].astype(np.float64)
+    diag = float(np.linalg.norm(source.rest.max(0) - source.rest.min(0))) or 1.0
+    for _ in range(8):
+        moved = source.skin.deform(s.method, pose, to_armature, from_armature,
+                                   rest_positions=(base + delta).astype(np.float32),
+                                   dqs_scale=mode)
+        residual = goal - moved
+        if np.abs(residual).max() < 1e-7 * diag:
+            break
+        delta = delta + np.linalg.solve(linear, residual[..., None])[..., 0].astype(np.float32)
+    delta = delta / weight
     key.data.foreach_set("co", (basis.reshape(-1, 3) + delta).reshape(-1))
     correctives.changed(obj)
     runtime.request_update(obj)
