@@ -131,6 +131,27 @@ def test_direct_path_from_the_actions_equals_blenders_evaluation():
         np.testing.assert_allclose(out[True], out[False], atol=1e-5, err_msg=fixture)
 
 
+def test_bbone_bake_takes_the_serial_path_and_equals_the_live_deformer():
+    from skinkit.core import point_cache
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    bpy.data.objects["Armature"].data.bones["Lower"].bbone_segments = 4
+    harness.bind(obj)
+    frames = list(range(1, 25))
+    live = {}
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        live[f] = harness.evaluated_positions(obj)
+    src = bake.bake_source(obj)
+    assert src.slots.has_bbones and bake.direct_poses(src, frames) is None
+    src.close()
+    path = os.path.join(tempfile.mkdtemp(), "tube.pc2")
+    bake.bake_to_files([obj], frames, "PC2", lambda o: path, progress=False)
+    data, _ = point_cache.read_pc2(path)
+    for i, f in enumerate(frames):
+        np.testing.assert_allclose(data[i], live[f], atol=1e-5, err_msg="frame %d" % f)
+
+
 def test_a_failed_bake_leaves_no_file():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]

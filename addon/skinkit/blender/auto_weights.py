@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from .. import core
-from .source import BindError
+from .source import BindError, rest_positions, triangles
 
 # Units the weights are written in: exact in float32, and each vertex's
 # weights sum to exactly one (largest-remainder rounding), while Blender's
@@ -170,12 +170,8 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
         dense = dense_weights(obj, locked)
         locked_total = np.clip(sum(dense[n] for n in locked), 0.0, 1.0)
         names, heads, tails = [names[i] for i in keep], heads[keep], tails[keep]
-    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-    mesh.vertices.foreach_get("co", co)
-    positions = co.reshape(-1, 3)
-    mesh.calc_loop_triangles()
-    tris = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
-    mesh.loop_triangles.foreach_get("vertices", tris)
+    positions = rest_positions(mesh)
+    tris = triangles(mesh)
     lengths = np.linalg.norm(tails - heads, axis=1)
     if np.any(lengths <= 0):
         raise BindError("Bone '%s' has zero length" % names[int(np.argmin(lengths))])
@@ -185,7 +181,7 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
         wm.progress_begin(0, 1)
     try:
         k = max(1, min(int(max_influences), len(names)))
-        indices, weights, report = core.auto_weights(positions, tris.reshape(-1, 3), heads, tails,
+        indices, weights, report = core.auto_weights(positions, tris, heads, tails,
                                                      max_influences=k, smoothing=smoothing)
     except ValueError as e:
         raise BindError("Automatic weights for '%s' failed: %s" % (obj.name, e)) from None

@@ -167,9 +167,8 @@ class _Refining:
 def subdivided_object(obj, sub, cache_path, fmt, frame_start):
     """A new object with the refined topology (at the refined rest shape)
     playing cache_path through a Mesh Cache modifier."""
-    rest = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
-    obj.data.vertices.foreach_get("co", rest)
-    co = sub.apply(rest.reshape(-1, 3))
+    from .source import rest_positions
+    co = sub.apply(rest_positions(obj.data))
     quads = sub.faces()
     mesh = bpy.data.meshes.new(obj.name + " (Subdivided)")
     mesh.vertices.add(len(co))
@@ -209,6 +208,7 @@ class BakeJob:
         fps = fps or bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
         self.frames = list(frames)
         self.sources, self.writers, self.paths = [], {}, {}
+        self.subdividers = {}  # object name -> Subdivider, when subdividing
         self.done = 0
         self._muted = None
         try:
@@ -221,7 +221,7 @@ class BakeJob:
                 temp = "%s.part%d" % (final, os.getpid())
                 self.paths[src.obj.name] = (temp, final)
                 if subdivision_levels > 0:
-                    sub = subdivider(src.obj, subdivision_levels)
+                    sub = self.subdividers[src.obj.name] = subdivider(src.obj, subdivision_levels)
                     self.writers[src.obj.name] = _Refining(
                         point_cache.writer(fmt, temp, sub.num_vertices, self.frames, fps), sub)
                 else:
@@ -240,7 +240,7 @@ class BakeJob:
             if all(p is not None for p in poses):
                 _direct(self.sources, self.frames, self.own, self.writers, report, poses)
             elif any(src.slots.has_bbones for src in self.sources):
-                _serial(self.sources, self.frames, self.own, self.writers, report)
+                self.step(len(self.frames), report)  # B-Bone splits may rebind: no worker
             else:
                 _pipelined(self.sources, self.frames, self.own, self.writers, report)
             self.done = len(self.frames)
@@ -248,7 +248,7 @@ class BakeJob:
             self.cancel()
             raise
 
-    def step(self, count):
+    def step(self, count, report=None):
         """Bakes the next `count` frames; returns True when all are done.
         The modifiers are muted only inside the call, so between steps (a
         modal operator hands control back to Blender) a save, an undo push or
@@ -271,6 +271,8 @@ class BakeJob:
                                    dqs_scale=dqs_scale_mode(src.obj.skinkit))
                         self.writers[name].write(self._outs[name])
                     self.done += 1
+                    if report is not None:
+                        report(self.done)
             return self.done >= len(self.frames)
         except BaseException:
             self.cancel()
@@ -486,15 +488,6 @@ def _direct(sources, frames, own, writers, report, poses):
         writer.join()
     if failure:
         raise failure[0]
-
-
-def _serial(sources, frames, own, writers, report):
-    methods = tuple(sorted(set(own.values())))
-    for i, (frame, out) in enumerate(deform_frames(sources, frames, methods)):
-        for src in sources:
-            writers[src.obj.name].write(out[(src.obj.name, own[src.obj.name])])
-        if report is not None:
-            report(i + 1)
 
 
 def _pipelined(sources, frames, own, writers, report):

@@ -26,6 +26,7 @@ import numpy as np
 
 from . import binding, compat
 from ..core import measure
+from .source import rest_positions, triangles
 
 HEAT_ATTRIBUTE = "skinkit_heat"
 MATERIAL = "SkinKit Compare"
@@ -82,7 +83,7 @@ def enable(obj):
     other.hide_render = True
     mod = other.modifiers.new(MODIFIER, 'NODES')
     mod.node_group = binding.deformer_node_group()
-    binding.write_positions(mesh, _rest(obj))
+    binding.write_positions(mesh, rest_positions(obj.data))
     obj.skinkit.compare_object = other
     heat = _heat_attribute(obj.data)
     compat.set_active_color(obj.data, heat)
@@ -105,12 +106,6 @@ def disable(obj):
     if obj.type == 'MESH':
         compat.remove_attribute(obj.data, HEAT_ATTRIBUTE)
     figures.pop(obj.name, None)
-
-
-def _rest(obj):
-    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
-    obj.data.vertices.foreach_get("co", co)
-    return co.reshape(-1, 3)
 
 
 def _heat_attribute(mesh):
@@ -157,8 +152,8 @@ class State:
 
     def __init__(self, obj):
         mesh = obj.data
-        self.rest = _rest(obj).astype(np.float64)
-        self.triangles = _triangles(mesh)
+        self.rest = rest_positions(mesh).astype(np.float64)
+        self.triangles = triangles(mesh)
         self.edges = np.empty(len(mesh.edges) * 2, dtype=np.int32)
         mesh.edges.foreach_get("vertices", self.edges)
         self.edges = self.edges.reshape(-1, 2)
@@ -169,13 +164,6 @@ class State:
             if len(self.rest) else 1.0
         self.out = np.empty((len(self.rest), 3), dtype=np.float32)
         self.colors = np.ones((len(self.rest), 4), dtype=np.float32)
-
-
-def _triangles(mesh):
-    mesh.calc_loop_triangles()
-    tris = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
-    mesh.loop_triangles.foreach_get("vertices", tris)
-    return tris.reshape(-1, 3)
 
 
 def _vertex_areas(positions, tris, count):

@@ -10,7 +10,7 @@ import numpy as np
 from ..core import psd
 from . import correctives, runtime
 from .auto_weights import mirror_name, mirror_partners
-from .source import BindError, dqs_scale_mode
+from .source import BindError, dqs_scale_mode, rest_positions
 
 
 def _bound_mesh(context):
@@ -24,13 +24,18 @@ def _bound_mesh(context):
     return None
 
 
+def _select_only(context, obj):
+    for o in context.view_layer.objects:
+        o.select_set(o == obj)
+    context.view_layer.objects.active = obj
+
+
 def _positions_in(obj, other):
     """other's vertex positions in obj's object space, float64."""
-    co = np.empty(len(other.data.vertices) * 3, dtype=np.float32)
-    other.data.vertices.foreach_get("co", co)
+    co = rest_positions(other.data)
     m = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64)) @ \
         np.array(other.matrix_world, dtype=np.float64)
-    return co.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
+    return co @ m[:3, :3].T + m[:3, 3]
 
 
 def add_corrective(obj, target, name, drivers=None):
@@ -69,9 +74,8 @@ def add_corrective(obj, target, name, drivers=None):
     if key is None:
         key = obj.shape_key_add(name=correctives.key_name(name), from_mix=False)
     key.mute = True  # SkinKit applies it, weighted, before skinning
-    basis = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-    mesh.vertices.foreach_get("co", basis)
-    key.data.foreach_set("co", basis)
+    basis = rest_positions(mesh)
+    key.data.foreach_set("co", basis.reshape(-1))
     correctives.changed(obj)
     source = runtime.live_source(obj)
     inputs = source.frame_inputs(bpy.context.evaluated_depsgraph_get())
@@ -100,7 +104,7 @@ def add_corrective(obj, target, name, drivers=None):
             break
         delta = delta + np.linalg.solve(linear, residual[..., None])[..., 0].astype(np.float32)
     delta = delta / weight
-    key.data.foreach_set("co", (basis.reshape(-1, 3) + delta).reshape(-1))
+    key.data.foreach_set("co", (basis + delta).reshape(-1))
     correctives.changed(obj)
     runtime.request_update(obj)
     return entry
@@ -170,9 +174,7 @@ class SKINKIT_OT_corrective_sculpt(bpy.types.Operator):
             collection.objects.link(copy)
         copy.matrix_world = obj.matrix_world.copy()
         obj.skinkit.corrective_sculpt = copy
-        for o in context.view_layer.objects:
-            o.select_set(o == copy)
-        context.view_layer.objects.active = copy
+        _select_only(context, copy)
         self.report({'INFO'}, "Sculpt '%s', then press Apply Corrective" % copy.name)
         return {'FINISHED'}
 
@@ -208,9 +210,7 @@ class SKINKIT_OT_corrective_apply(bpy.types.Operator):
             bpy.data.meshes.remove(mesh)
         obj.skinkit.corrective_sculpt = None
         obj.skinkit.corrective_editing = ""
-        for o in context.view_layer.objects:
-            o.select_set(o == obj)
-        context.view_layer.objects.active = obj
+        _select_only(context, obj)
         self.report({'INFO'}, "Corrective '%s' applied" % name)
         return {'FINISHED'}
 
@@ -301,9 +301,7 @@ class SKINKIT_OT_corrective_mirror(bpy.types.Operator):
             self.report({'ERROR'}, "The shape key of '%s' is missing" % entry.name)
             return {'CANCELLED'}
         count = len(mesh.vertices)
-        basis = np.empty(count * 3, dtype=np.float32)
-        mesh.vertices.foreach_get("co", basis)
-        basis = basis.reshape(-1, 3)
+        basis = rest_positions(mesh)
         co = np.empty(count * 3, dtype=np.float32)
         block.data.foreach_get("co", co)
         delta = co.reshape(-1, 3) - basis

@@ -365,11 +365,12 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         try:
             if run is not None:
                 run()
+            subdividers = self._job.subdividers  # built once, for the bake and the mesh
             written = self._job.finish()
             if self.subdivision_levels and self.make_mesh:
                 for obj in self._objects:
-                    bake.subdivided_object(obj, bake.subdivider(obj, self.subdivision_levels),
-                                           written[obj.name], self.format, self._start)
+                    bake.subdivided_object(obj, subdividers[obj.name], written[obj.name],
+                                           self.format, self._start)
         except (BindError, ValueError, OSError) as e:
             self.report({'ERROR'}, str(e))
             return {'CANCELLED'}
