@@ -42,10 +42,11 @@ def blender_command(script, args=(), blend=None, addons=()):
 
 
 def factory_reset():
-    """File > New with factory settings. The binary keeps add-ons enabled on
-    its command line; Blender as a module does not, so enable ours again."""
+    """File > New with factory settings, SkinKit enabled again: the binary
+    keeps add-ons from its command line only the first time, and Blender as
+    a module never does."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    if module_mode():
+    if "skinkit" not in bpy.context.preferences.addons:
         import addon_utils
         addon_utils.enable("skinkit", default_set=True)
 
@@ -173,6 +174,81 @@ def fcurves(id_block):
     """The F-curves of an ID's action (layered actions of 5.0 included)."""
     from skinkit.blender import compat
     return compat.action_fcurves(id_block) or []
+
+
+def rna_dump(struct):
+    """A property group's saved settings as plain Python values, nested
+    groups and collections included (pointers by name), for exact equality."""
+    out = {}
+    for prop in struct.bl_rna.properties:
+        key = prop.identifier
+        if key == "rna_type":
+            continue
+        value = getattr(struct, key)
+        if prop.type == 'POINTER':
+            if isinstance(value, bpy.types.ID) or value is None:
+                out[key] = None if value is None else value.name
+            else:
+                out[key] = rna_dump(value)
+        elif prop.type == 'COLLECTION':
+            out[key] = [rna_dump(item) for item in value]
+        elif getattr(prop, "is_array", False):
+            out[key] = tuple(value)
+        else:
+            out[key] = value
+    return out
+
+
+def vertex_weights(obj):
+    """{group name: {vertex index: weight}} of every vertex group."""
+    names = {g.index: g.name for g in obj.vertex_groups}
+    out = {name: {} for name in names.values()}
+    for v in obj.data.vertices:
+        for g in v.groups:
+            out[names[g.group]][v.index] = g.weight
+    return out
+
+
+def snapshot(obj):
+    """Everything of obj that SkinKit must never lose or change by accident:
+    the rest mesh, the weights, the modifier stack, SkinKit's saved settings,
+    what the viewport shows and the status message."""
+    from skinkit.blender import runtime
+    return {
+        "rest": rest_positions(obj),
+        "weights": vertex_weights(obj),
+        "stack": [(m.name, m.type, m.show_viewport, m.show_render) for m in obj.modifiers],
+        "settings": rna_dump(obj.skinkit),
+        "evaluated": evaluated_positions(obj),
+        "status": runtime.status(obj),
+    }
+
+
+def assert_same_snapshot(got, expected, what=""):
+    for key in expected:
+        a, b = got[key], expected[key]
+        if isinstance(b, np.ndarray):
+            assert a.shape == b.shape and np.array_equal(a, b), \
+                "%s: %s differs (largest change %s)" % (what, key,
+                                                       np.abs(a - b).max() if a.shape == b.shape else a.shape)
+        else:
+            assert a == b, "%s: %s differs:\n  got      %r\n  expected %r" % (what, key, a, b)
+
+
+def assert_exact_round_trip(obj, frame=None):
+    """Saves, starts afresh, reopens: obj's snapshot must be the same, bit
+    for bit. Returns the reopened object."""
+    name = obj.name
+    before = snapshot(obj)
+    path = temp_blend("round_trip")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    factory_reset()
+    bpy.ops.wm.open_mainfile(filepath=path)
+    if frame is not None:
+        bpy.context.scene.frame_set(frame)
+    obj = bpy.data.objects[name]
+    assert_same_snapshot(snapshot(obj), before, "after save and reload")
+    return obj
 
 
 def expect_error(fn, needle):

@@ -65,7 +65,7 @@ class _Cache:
             self.failure = _topology_changed(obj, s.vertex_count)
             return
         if s.armature is None:
-            self.failure = "The armature of '%s' is missing; Unbind, or Rebind to another armature" % obj.name
+            self.failure = _armature_missing(obj)
             return
         self.armature_signature = binding.armature_signature(s.armature)
         try:
@@ -117,6 +117,12 @@ def forget(obj):
         cache.close()
     _messages.pop(obj.name, None)
     _rested.pop(obj.name, None)
+
+
+def _armature_missing(obj):
+    # One text whether the armature just went or the file was saved without it.
+    return ("The armature of '%s' is missing from the scene (deleted?). Restore it, Unbind, or "
+            "Rebind to another armature." % obj.name)
 
 
 def _report(obj, message):
@@ -210,8 +216,7 @@ def _deform(obj, cache, depsgraph, scene, structure, solved=None):
                         "the Armature modifier, or Rebind." % obj.name)
     arm_obj = s.armature
     if arm_obj is None or scene.objects.get(arm_obj.name) != arm_obj:
-        raise BindError("The armature of '%s' is missing from the scene (deleted?). Restore it, "
-                        "or Unbind." % obj.name)
+        raise BindError(_armature_missing(obj))
     source = cache.source
     if structure:
         source.check_bones()
