@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Renders see SkinKit's deformation: a still and an animation render (Cycles,
 tiny) of the bound tube match renders with Blender's own Armature modifier,
-and differ from the rest pose."""
+and differ from the rest pose; the positions an animation render sees are
+the bake's."""
 
 import os
 import sys
@@ -76,6 +77,60 @@ def test_still_and_animation_renders_match_the_armature_modifier():
     scene.render.filepath = os.path.join(folder, "anim_")
     bpy.ops.render.render(animation=True)  # frames stepped by the render pipeline
     assert_same_picture(pixels(os.path.join(folder, "anim_0020.png")), blender_bent)
+
+
+class PositionsEngine(bpy.types.RenderEngine):
+    """A render engine that records what the render pipeline's own depsgraph
+    holds: each frame's evaluated vertex positions of every mesh."""
+    bl_idname = "SKINKIT_TEST_POSITIONS"
+    bl_label = "SkinKit test: positions"
+    frames = {}
+
+    def render(self, depsgraph):
+        frame = depsgraph.scene.frame_current
+        for inst in depsgraph.object_instances:
+            obj = inst.object
+            if obj.type == 'MESH':
+                mesh = obj.data
+                co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+                mesh.vertices.foreach_get("co", co)
+                PositionsEngine.frames[(obj.name, frame)] = co.reshape(-1, 3)
+        size = depsgraph.scene.render
+        result = self.begin_result(0, 0, size.resolution_x, size.resolution_y)
+        self.end_result(result)
+
+
+def test_animation_render_sees_the_baked_positions():
+    from skinkit.core import point_cache
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    assert harness.bind(obj) == {'FINISHED'}
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 24
+    folder = setup_render()
+    bpy.utils.register_class(PositionsEngine)
+    try:
+        scene.render.engine = PositionsEngine.bl_idname
+        diag = harness.bbox_diagonal(harness.rest_positions(obj))
+        for method in ('LBS', 'DQS'):
+            obj.skinkit.method = method
+            PositionsEngine.frames.clear()
+            scene.render.filepath = os.path.join(folder, method + "_")
+            bpy.ops.render.render(animation=True)
+            cache = os.path.join(folder, method + ".pc2")
+            harness.select_only(obj)
+            assert bpy.ops.skinkit.bake(filepath=cache, format='PC2') == {'FINISHED'}
+            baked, _ = point_cache.read_pc2(cache)
+            assert len(baked) == 24
+            worst = 0.0
+            for i, frame in enumerate(range(1, 25)):
+                rendered = PositionsEngine.frames[("Tube", frame)]
+                worst = max(worst, np.linalg.norm(rendered - baked[i], axis=1).max() / diag)
+            moved = np.abs(PositionsEngine.frames[("Tube", 20)] - harness.rest_positions(obj)).max()
+            print("render vs bake, %s: largest difference %.2e of the diagonal" % (method, worst))
+            assert moved > 0.3 and worst < 1e-6, (method, moved, worst)
+    finally:
+        bpy.utils.unregister_class(PositionsEngine)
 
 
 harness.run(globals())
