@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Argument checking and packing for the native boundary: every array that
-crosses it is C-contiguous with the exact dtype the C ABI declares."""
+crosses it is C-contiguous, naturally aligned (the C ABI requires both) and
+of the exact dtype and shape the C ABI declares. Inputs that are not are
+copied; outputs that are not are refused, since the caller expects them filled."""
 
 import numpy as np
 
@@ -24,25 +26,44 @@ def _checked(array, name, shape, kinds):
     return a
 
 
+def _packed(a, dtype):
+    # 'A': aligned. ascontiguousarray alone passes a misaligned view through
+    # (a numpy array over a byte buffer at an odd offset).
+    return np.require(a, dtype=dtype, requirements=("C", "A"))
+
+
+def output(array, name, shape, dtype=np.float32):
+    """A new array of shape, or the caller's, checked to be exactly what the
+    native code will write: dtype, shape, C-contiguous, aligned, writeable."""
+    if array is None:
+        return np.empty(shape, dtype=dtype)
+    if (not isinstance(array, np.ndarray) or array.dtype != dtype or array.shape != tuple(shape)
+            or not array.flags.c_contiguous or not array.flags.aligned
+            or not array.flags.writeable):
+        raise ValueError("%s: expected a writeable, aligned, C-contiguous %s array of shape %s"
+                         % (name, np.dtype(dtype).name, _shape_text(shape)))
+    return array
+
+
 def as_float32(array, name, shape=None):
     a = _checked(array, name, shape, "f")
     if a.dtype.type not in _FLOATS:
         raise ValueError("%s: expected float32 or float64, got %s" % (name, a.dtype))
-    return np.ascontiguousarray(a, dtype=np.float32)
+    return _packed(a, np.float32)
 
 
 def as_float64(array, name, shape=None):
     a = _checked(array, name, shape, "f")
     if a.dtype.type not in _FLOATS:
         raise ValueError("%s: expected float32 or float64, got %s" % (name, a.dtype))
-    return np.ascontiguousarray(a, dtype=np.float64)
+    return _packed(a, np.float64)
 
 
 def as_int32(array, name, shape=None):
     a = _checked(array, name, shape, "iu")
     if a.size and (a.min() < np.iinfo(np.int32).min or a.max() > np.iinfo(np.int32).max):
         raise ValueError("%s: values do not fit in int32" % name)
-    return np.ascontiguousarray(a, dtype=np.int32)
+    return _packed(a, np.int32)
 
 
 def as_matrices(array, name, count=None):

@@ -10,7 +10,7 @@ relative to its rest; Blender bones point along their local +Y.
 
 import numpy as np
 
-from .arrays import as_float32, as_float64
+from .arrays import as_float32, as_float64, output
 
 READERS = ("SWING", "TWIST", "BOTH")
 KERNELS = ("GAUSSIAN", "THIN_PLATE", "MULTIQUADRIC", "LINEAR")
@@ -135,12 +135,9 @@ def apply(deltas, weights, base, out=None):
     copied when it is)."""
     from .. import native
     d = as_float32(deltas, "deltas", (None, None, 3))
-    w = np.ascontiguousarray(weights, dtype=np.float32).reshape(-1)
-    if w.shape[0] != d.shape[0]:
-        raise ValueError("weights: %d for %d deltas" % (w.shape[0], d.shape[0]))
+    w = as_float32(np.asarray(weights, dtype=np.float32).reshape(-1), "weights", (d.shape[0],))
     b = as_float32(base, "base", (d.shape[1], 3))
-    if out is None:
-        out = np.empty_like(b)
+    out = output(out, "out", b.shape)
     native.check(native.lib().skinkit_apply_deltas(d.shape[0], d.shape[1], native.f32(d),
                                                    native.f32(w), native.f32(b), native.f32(out)))
     return out

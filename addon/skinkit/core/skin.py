@@ -7,7 +7,7 @@ import ctypes
 import numpy as np
 
 from .. import native
-from .arrays import as_float32, as_int32, as_matrices, as_matrix
+from .arrays import as_float32, as_int32, as_matrices, as_matrix, output
 
 METHODS = {"LBS": native.METHOD_LBS, "DQS": native.METHOD_DQS, "BLEND": native.METHOD_BLEND,
            "COR": native.METHOD_COR}
@@ -191,14 +191,7 @@ class Skin:
         return out
 
     def _output(self, array, name):
-        if array is None:
-            return np.empty((self.num_vertices, 3), dtype=np.float32)
-        if (not isinstance(array, np.ndarray) or array.dtype != np.float32
-                or array.shape != (self.num_vertices, 3) or not array.flags.c_contiguous
-                or not array.flags.writeable):
-            raise ValueError("%s: expected a writeable C-contiguous float32 array of shape (%d,3)"
-                             % (name, self.num_vertices))
-        return array
+        return output(array, name, (self.num_vertices, 3))
 
     def close(self):
         if self._handle is not None:

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from .arrays import as_float32, as_int32
+from .arrays import as_float32, as_int32, output
 
 _lib = None
 
@@ -93,8 +93,7 @@ class Subdivider:
     def apply(self, cage, out=None):
         """(refined vertices, 3) float32 from the (control, 3) cage."""
         c = as_float32(cage, "cage", (self.control, 3))
-        if out is None:
-            out = np.empty((self.num_vertices, 3), dtype=np.float32)
+        out = output(out, "out", (self.num_vertices, 3))
         _check(self._lib.skinkit_subdivider_apply(
             self._handle, c.ctypes.data_as(ctypes.POINTER(ctypes.c_float)),
             out.ctypes.data_as(ctypes.POINTER(ctypes.c_float))))

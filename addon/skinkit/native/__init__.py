@@ -10,6 +10,8 @@ import ctypes
 import os
 import sys
 
+import numpy as np
+
 ABI_VERSION = 2
 
 OK = 0
@@ -124,15 +126,22 @@ def check(status):
     raise SkinKitError(message or "SkinKit internal error")
 
 
-def _pointer(ctype):
+def _pointer(ctype, dtype):
     def convert(array):
-        """A ctypes pointer to a C-contiguous numpy array (None stays None)."""
+        """A ctypes pointer to a C-contiguous, aligned numpy array of exactly
+        this type (None stays None). The last guard at the boundary: callers
+        pack and size-check arrays first (skinkit.core.arrays); one that slips
+        through unpacked is refused here rather than misread natively."""
         if array is None:
             return None
+        if (not isinstance(array, np.ndarray) or array.dtype != dtype
+                or not array.flags.c_contiguous or not array.flags.aligned):
+            raise TypeError("SkinKit internal error: an unpacked array reached the native "
+                            "library (%s)" % getattr(array, "dtype", type(array).__name__))
         return array.ctypes.data_as(ctypes.POINTER(ctype))
     return convert
 
 
-f32 = _pointer(ctypes.c_float)
-f64 = _pointer(ctypes.c_double)
-i32 = _pointer(ctypes.c_int32)
+f32 = _pointer(ctypes.c_float, np.float32)
+f64 = _pointer(ctypes.c_double, np.float64)
+i32 = _pointer(ctypes.c_int32, np.int32)
