@@ -45,6 +45,34 @@ bool is_orthonormal(const glm::dmat3& m, double eps) {
   return true;
 }
 
+// Blender's orthogonalize_m4(m, 1): keep Y, Z = normalize(X x Y), X = Y x Z.
+// A bone scaled to (nearly) nothing has no rotation left to keep, and the
+// split must still be exact (rigid * scale = pose) with a finite rotation:
+// Y gone (scale 0 along the bone, or everywhere), the identity, which is
+// what Blender's own split reads from the empty matrix; X gone or along Y,
+// Z completes the frame, or, gone too, any axis across Y. The scale part
+// then carries the collapse exactly, so a vertex on that bone alone lands
+// where the pose puts it.
+glm::dmat3 rotation_frame(const glm::dmat3& m) {
+  constexpr double kTiny = 1e-9;
+  const double ylen = glm::length(m[1]);
+  if (!(ylen > kTiny)) return glm::dmat3(1.0);
+  const glm::dvec3 y = m[1] / ylen;
+  glm::dvec3 z = glm::cross(m[0], y);
+  double zlen = glm::length(z);
+  if (!(zlen > kTiny * glm::length(m[0])) || !(zlen > kTiny)) {
+    z = m[2] - glm::dot(m[2], y) * y;
+    zlen = glm::length(z);
+    if (!(zlen > kTiny)) {
+      const glm::dvec3 across = std::abs(y.x) < 0.5 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+      z = glm::cross(across, y);
+      zlen = glm::length(z);
+    }
+  }
+  z /= zlen;
+  return glm::dmat3(glm::cross(y, z), y, z);
+}
+
 }  // namespace
 
 RigidScale split_rigid_scale(const glm::dmat4& rest, const glm::dmat4& pose) {
@@ -61,14 +89,11 @@ RigidScale split_rigid_scale(const glm::dmat4& rest, const glm::dmat4& pose) {
     out.scale = glm::dmat4(1.0);
     return out;
   }
-  // Blender's orthogonalize_m4(m, 1): keep Y, Z = normalize(X x Y), X = Y x Z.
-  const glm::dvec3 y = glm::normalize(glm::dvec3(pose[1]));
-  const glm::dvec3 z = glm::normalize(glm::cross(glm::dvec3(pose[0]), y));
-  const glm::dvec3 x = glm::cross(y, z);
+  const glm::dmat3 axes = rotation_frame(glm::dmat3(pose));
   glm::dmat4 frame(1.0);
-  frame[0] = glm::dvec4(x, 0.0);
-  frame[1] = glm::dvec4(y, 0.0);
-  frame[2] = glm::dvec4(z, 0.0);
+  frame[0] = glm::dvec4(axes[0], 0.0);
+  frame[1] = glm::dvec4(axes[1], 0.0);
+  frame[2] = glm::dvec4(axes[2], 0.0);
   frame[3] = pose[3];
   out.rigid = frame * inv_rest;
   out.scale = rest * (glm::inverse(frame) * pose) * inv_rest;

@@ -229,6 +229,24 @@ def test_negative_object_scale():
     harness.assert_exact_round_trip(obj, frame=20)
 
 
+def test_a_bone_scaled_to_nothing():
+    # Rigs hide parts by scaling a bone to zero; Blender deforms that, so
+    # must SkinKit, in every method (it used to refuse DQS, BLEND and COR).
+    obj, arm, rest, _ = bound_tube(frame=12)
+    pb = arm.pose.bones["Lower"]
+    for scale in ((0.0, 0.0, 0.0), (1.0, 0.0, 1.0), (0.0, 1.0, 1.0)):
+        pb.scale = scale
+        bpy.context.view_layer.update()
+        for method in ('BLEND', 'COR'):
+            obj.skinkit.method = method
+            assert runtime.status(obj) == "", runtime.status(obj)
+            assert np.isfinite(harness.evaluated_positions(obj)).all()
+        if scale == (0.0, 0.0, 0.0):  # where Blender's own split is well defined
+            assert_matches_blender(obj)
+        obj.skinkit.method = 'LBS'
+    harness.assert_exact_round_trip(obj)
+
+
 def huge_rig(num_bones):
     """A strip mesh along x skinned to a chain of num_bones bones, two per vertex column."""
     scene = bpy.context.scene

@@ -302,6 +302,50 @@ TEST(Methods, OneScaledBoneDeformsExactlyLikeItsMatrixInEveryMethod) {
     }
 }
 
+TEST(Methods, BonesScaledToNothingStayExactAndFinite) {
+  // Scaling a bone to zero hides what it carries: a common rigging trick.
+  // The split has no rotation left to keep on such a bone, yet must stay
+  // exact (rigid * scale = B) and orthonormal, every method must deform,
+  // vertices on that bone alone collapse where B puts them, and all
+  // outputs stay finite, normals included.
+  const glm::dmat4 rot = rotation(0.7, {0.3, 1.0, 0.2});
+  const std::vector<glm::dvec3> scales = {
+      {0, 0, 0}, {1, 0, 1}, {0, 1, 1}, {0, 1, 0}, {1, 1, 0}, {1e-12, 2, 1e-12}};
+  for (const glm::dvec3& scale : scales) {
+    Scene s = make_scene(300, true);
+    s.pose[1] = s.pose[1] * rot * glm::scale(glm::dmat4(1.0), scale);
+    const RigidScale split = split_rigid_scale(s.bind[1], s.pose[1]);
+    const glm::dmat4 B = s.pose[1] * glm::inverse(s.bind[1]);
+    const glm::dmat4 product = split.rigid * split.scale;
+    const glm::dmat3 r(split.rigid);
+    const glm::dmat3 rtr = glm::transpose(r) * r;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) ASSERT_NEAR(product[i][j], B[i][j], 1e-9);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) ASSERT_NEAR(rtr[i][j], i == j ? 1.0 : 0.0, 1e-9);
+    for (int32_t v = 0; v < 50; ++v) {  // the first 50 vertices on bone 1 alone
+      s.bones[s.offsets[v]] = 1;
+      for (int j = s.offsets[v] + 1; j < s.offsets[v + 1]; ++j) s.weights[j] = 0.0f;
+    }
+    BoundSkin skin = bind_scene(s);
+    for (Method m : kMethods)
+      for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot}) {
+        Out o;
+        ASSERT_NO_THROW(o = run(skin, s, m, mode, spaces()[1]))
+            << "method " << int(m) << " scale " << scale.x << "," << scale.y << "," << scale.z;
+        for (float x : o.p) ASSERT_TRUE(std::isfinite(x));
+        for (float x : o.n) ASSERT_TRUE(std::isfinite(x));
+        for (float x : o.t) ASSERT_TRUE(std::isfinite(x));
+        const glm::dmat4 pre = spaces()[1];
+        const glm::dmat4 map = glm::inverse(pre) * B * pre;
+        for (int v = 0; v < 50; ++v) {
+          const glm::dvec3 want = apply(map, pos(s, v));
+          for (int c = 0; c < 3; ++c) ASSERT_NEAR(o.p[3 * v + c], want[c], 2e-5);
+        }
+      }
+  }
+}
+
 TEST(Methods, BlendIsLbsAtZeroAndDqsAtOne) {
   const Scene s = make_scene(500, true);
   BoundSkin skin = bind_scene(s);

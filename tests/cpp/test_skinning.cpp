@@ -333,10 +333,22 @@ TEST(Skinning, DeformRejectsWrongBoneCountAndNonFiniteMatrices) {
   std::vector<glm::dmat4> bad = bind;
   bad[1][3][0] = std::nan("");
   EXPECT_THROW(deform(skin, Method::kDQS, bad), InvalidArgument);
+  // A bone scaled to nothing is a valid pose (rigs hide parts that way, and
+  // Blender's modifier deforms it): DQS takes it, finite, like LBS where a
+  // vertex has that bone alone (Methods.BonesScaledToNothingStayExactAndFinite).
   std::vector<glm::dmat4> flat = bind;
   flat[0] = glm::dmat4(0.0);
   flat[0][3][3] = 1.0;
-  EXPECT_THROW(deform(skin, Method::kDQS, flat), InvalidArgument);
+  const Frame dqs = deform(skin, Method::kDQS, flat);
+  const Frame lbs = deform(skin, Method::kLBS, flat);
+  for (float x : dqs.positions) ASSERT_TRUE(std::isfinite(x));
+  int alone = 0;
+  for (int v = 0; v < t.num_vertices; ++v)
+    if (t.offsets[v + 1] - t.offsets[v] == 1 && t.bones[t.offsets[v]] == 0) {
+      EXPECT_LT(glm::length(at(dqs.positions, v) - at(lbs.positions, v)), 1e-6);
+      ++alone;
+    }
+  EXPECT_GT(alone, 0);
 }
 
 }  // namespace
