@@ -167,6 +167,38 @@ def test_bone_renamed_after_bind_survives_save_and_reload():
     assert_message_and_rest(obj, "'Lower'", rest)
 
 
+def test_armature_setting_pointed_at_a_mesh_by_a_script():
+    obj, _, rest, _ = bound_tube()
+    obj.skinkit.armature = obj  # the panel's picker refuses this; Python does not
+    obj = harness.assert_exact_round_trip(obj)
+    assert_message_and_rest(obj, "not an armature", rest)
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.rebind() == {'FINISHED'}  # from the Armature modifier again
+    assert runtime.status(obj) == "" and obj.skinkit.armature.name == "Armature"
+    assert_matches_blender(obj)
+
+
+def test_unbind_after_the_armature_modifier_or_the_node_group_was_deleted():
+    obj, arm, rest, _ = bound_tube()
+    obj.modifiers.remove(obj.modifiers[obj.skinkit.armature_modifier])
+    bpy.context.view_layer.update()
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}
+    # Unbind puts back what binding took over: an Armature modifier on the rig.
+    assert [(m.type, m.object) for m in obj.modifiers] == [('ARMATURE', arm)]
+    assert obj.modifiers[0].show_viewport and obj.modifiers[0].show_render
+    np.testing.assert_array_equal(harness.rest_positions(obj), rest)
+
+    assert harness.bind(obj) == {'FINISHED'}
+    bpy.data.node_groups.remove(obj.modifiers[obj.skinkit.deformer_modifier].node_group)
+    bpy.context.view_layer.update()
+    assert_message_and_rest(obj, "removed", rest)
+    obj = harness.assert_exact_round_trip(obj)
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}
+    assert [m.type for m in obj.modifiers] == ['ARMATURE'] and obj.modifiers[0].show_viewport
+
+
 # --- the mesh changes after binding --------------------------------------------
 
 def edit_mesh(obj, change):

@@ -269,16 +269,36 @@ def write_positions(mesh, positions):
 
 def unbind(obj):
     """Restores what bind changed: the Armature modifier's state, no SkinKit
-    modifier, no SkinKit attribute. Safe on a half-broken binding."""
+    modifier, no SkinKit attribute. Safe on a half-broken binding. Returns
+    notes on what it had to repair (for the operator's report)."""
     s = obj.skinkit
     from . import compare
     compare.disable(obj)
     if s.compare:
         s.compare = False
+    notes = []
     deformer = deformer_modifier(obj)
+    if deformer is None and s.deformer_modifier:
+        # Its node group was deleted: the emptied modifier is still SkinKit's.
+        named = obj.modifiers.get(s.deformer_modifier)
+        if named is not None and named.type == 'NODES' and named.node_group is None:
+            deformer = named
+    slot = None
     if deformer is not None:
+        slot = list(obj.modifiers).index(deformer)
         obj.modifiers.remove(deformer)
     mod = bound_armature_modifier(obj)
+    if mod is None and obj.type == 'MESH' and s.armature is not None \
+            and s.armature.type == 'ARMATURE':
+        # The Armature modifier was removed while SkinKit deformed: put one
+        # back where SkinKit's was, so the mesh is skinned as before binding.
+        mod = obj.modifiers.new(s.armature_modifier or "Armature", 'ARMATURE')
+        mod.object = s.armature
+        mod.use_deform_preserve_volume = s.method == 'DQS'
+        if slot is not None and slot < len(obj.modifiers) - 1:
+            compat.move_modifier(obj, mod.name, slot)
+        s.saved_show_viewport = s.saved_show_render = True
+        notes.append("its Armature modifier was gone and has been added again")
     if mod is not None:
         mod.show_viewport = s.saved_show_viewport
         mod.show_render = s.saved_show_render
@@ -288,6 +308,7 @@ def unbind(obj):
     group = bpy.data.node_groups.get(NODE_GROUP)
     if group is not None and group.users == 0:
         bpy.data.node_groups.remove(group)
+    s.bound = False  # first: the settings below then change nothing live
     s.bones.clear()
     s.armature = None
     s.armature_modifier = ""
@@ -296,4 +317,4 @@ def unbind(obj):
     s.topology = ""
     s.cor_key = ""
     s.cor_fallbacks = 0
-    s.bound = False
+    return notes

@@ -71,7 +71,8 @@ class SKINKIT_OT_unbind(bpy.types.Operator):
         done = _targets(context, bound=True)
         for obj in done:
             runtime.forget(obj)
-            binding.unbind(obj)
+            for note in binding.unbind(obj):
+                self.report({'WARNING'}, "'%s': %s" % (obj.name, note))
             obj.data.update_tag()
         return _report_all(self, done, [], "Unbound")
 

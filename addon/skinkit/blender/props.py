@@ -31,6 +31,15 @@ def _method_changed(self, context):
     runtime.request_update(self.id_data)
 
 
+def _armature_changed(self, context):
+    # Written by bind and unbind; a script setting it by hand gets the same
+    # checks at the next update as a reopened file would.
+    from . import runtime
+    if self.bound:
+        runtime.forget(self.id_data)
+        runtime.request_update(self.id_data)
+
+
 def _compare_toggled(self, context):
     from . import compare, runtime
     obj = self.id_data
@@ -212,7 +221,7 @@ class SkinKitSettings(bpy.types.PropertyGroup):
     # Binding state, written by skinkit.bind and cleared by skinkit.unbind.
     bound: BoolProperty(name="Bound", default=False, options={'HIDDEN'})
     armature: PointerProperty(name="Armature", type=bpy.types.Object, poll=_is_armature,
-                              options={'HIDDEN'})
+                              options={'HIDDEN'}, update=_armature_changed)
     bones: CollectionProperty(type=SkinKitBone, options={'HIDDEN'})
     armature_modifier: StringProperty(options={'HIDDEN'})
     deformer_modifier: StringProperty(options={'HIDDEN'})

@@ -64,7 +64,7 @@ class _Cache:
         if len(mesh.vertices) != s.vertex_count or binding.topology_signature(mesh) != s.topology:
             self.failure = _topology_changed(obj, s.vertex_count)
             return
-        if s.armature is None:
+        if s.armature is None or s.armature.type != 'ARMATURE':
             self.failure = _armature_missing(obj)
             return
         self.armature_signature = binding.armature_signature(s.armature)
@@ -121,6 +121,10 @@ def forget(obj):
 
 def _armature_missing(obj):
     # One text whether the armature just went or the file was saved without it.
+    arm = obj.skinkit.armature
+    if arm is not None and arm.type != 'ARMATURE':
+        return ("The armature of '%s' is set to '%s', which is not an armature. Unbind, or "
+                "Rebind to an armature." % (obj.name, arm.name))
     return ("The armature of '%s' is missing from the scene (deleted?). Restore it, Unbind, or "
             "Rebind to another armature." % obj.name)
 
@@ -215,7 +219,7 @@ def _deform(obj, cache, depsgraph, scene, structure, solved=None):
         raise BindError("SkinKit's modifier on '%s' was removed or applied. Unbind to restore "
                         "the Armature modifier, or Rebind." % obj.name)
     arm_obj = s.armature
-    if arm_obj is None or scene.objects.get(arm_obj.name) != arm_obj:
+    if arm_obj is None or arm_obj.type != 'ARMATURE' or scene.objects.get(arm_obj.name) != arm_obj:
         raise BindError(_armature_missing(obj))
     source = cache.source
     if structure:
