@@ -119,6 +119,31 @@ def test_bind_a_linked_mesh_is_refused_and_a_linked_armature_works():
     harness.assert_exact_round_trip(local, frame=20)
 
 
+def test_a_mesh_bound_in_a_library_then_linked_into_a_shot():
+    # Linked data is read-only in Blender (writes to it are dropped), so the
+    # live deformer cannot follow the shot's animation: it must say so, not
+    # silently show a frozen pose.
+    obj, _, rest, _ = bound_tube(frame=20)
+    saved_shape = harness.evaluated_positions(obj)
+    library = harness.temp_blend("character")
+    bpy.ops.wm.save_as_mainfile(filepath=library)
+    harness.factory_reset()
+    with bpy.data.libraries.load(library, link=True) as (src, dst):
+        dst.objects = ["Tube", "Armature"]
+    for o in dst.objects:
+        bpy.context.scene.collection.objects.link(o)
+    obj = bpy.data.objects["Tube"]
+    assert obj.library is not None and obj.skinkit.bound
+    for frame in (1, 20):
+        bpy.context.scene.frame_set(frame)
+        assert "linked from" in runtime.status(obj) and "read-only" in runtime.status(obj), \
+            runtime.status(obj)
+        np.testing.assert_array_equal(harness.rest_positions(obj), rest)
+        np.testing.assert_allclose(harness.evaluated_positions(obj), saved_shape, atol=1e-6)
+    obj = harness.assert_exact_round_trip(obj)
+    assert "read-only" in runtime.status(obj)
+
+
 # --- the rig changes after binding ----------------------------------------------
 
 def test_armature_deleted_after_bind():

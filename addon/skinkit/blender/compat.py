@@ -86,6 +86,15 @@ def remove_attribute(mesh, name):
         mesh.attributes.remove(attr)
 
 
+def is_editable(id_block):
+    """Whether Blender lets id_block's data be written (linked library data
+    is read-only; writes to it are silently dropped). ID.is_editable is 4.x+;
+    before it, linked is the read-only case."""
+    if hasattr(id_block, "is_editable"):
+        return id_block.is_editable
+    return id_block.library is None
+
+
 def has_alembic():
     """Whether this Blender build can export Alembic (the official builds
     can; Debian's 3.4 is built without it)."""

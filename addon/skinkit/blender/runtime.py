@@ -14,7 +14,7 @@ import traceback
 import bpy
 import numpy as np
 
-from . import binding, compare
+from . import binding, compare, compat
 from . import shape_keys
 from .shape_keys import ShapeKeyRest
 from .source import BindError, DeformSource, dqs_scale_mode, rest_positions
@@ -61,6 +61,9 @@ class _Cache:
         self.needs_check = False  # check bones on every update until an error clears
         mesh = obj.data
         self.counts = binding.topology_counts(mesh)
+        if not compat.is_editable(mesh):
+            self.failure = _read_only(obj)
+            return
         if len(mesh.vertices) != s.vertex_count or binding.topology_signature(mesh) != s.topology:
             self.failure = _topology_changed(obj, s.vertex_count)
             return
@@ -129,6 +132,13 @@ def _armature_missing(obj):
             "Rebind to another armature." % obj.name)
 
 
+def _read_only(obj):
+    where = "'%s'" % obj.data.library.name if obj.data.library is not None else "a library"
+    return ("'%s' is linked from %s, which Blender keeps read-only, so SkinKit cannot deform "
+            "it live here; it shows the shape it was saved with. Bake a point cache in the "
+            "library file, or Unbind there to use Blender's Armature modifier." % (obj.name, where))
+
+
 def _report(obj, message):
     if _messages.get(obj.name) != message:
         print("SkinKit: %s" % message, file=sys.stderr)
@@ -143,6 +153,8 @@ def _to_rest(obj, cache, depsgraph):
     if cache is not None:
         cache.last_state = None
     mesh = obj.data
+    if not compat.is_editable(mesh):
+        return  # nothing can be shown differently: Blender drops the writes
     keys = shape_keys.state(obj, depsgraph)
     key = (len(mesh.vertices), None if keys is None else (keys[0].tobytes(), keys[1]))
     if _rested.get(obj.name) == key and mesh.attributes.get(binding.ATTRIBUTE) is not None:
@@ -173,10 +185,11 @@ def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False, s
     if cache is not None:
         structure = structure or cache.needs_check
         stale = cache.mode != obj.mode or cache.mesh != obj.data
-        if not stale and structure and obj.skinkit.armature is not None:
+        arm = obj.skinkit.armature
+        if not stale and structure and arm is not None and arm.type == 'ARMATURE':
             # A failed binding is retried, and a changed rest pose rebuilds.
             stale = cache.failure is not None or (
-                binding.armature_signature(obj.skinkit.armature) != cache.armature_signature)
+                binding.armature_signature(arm) != cache.armature_signature)
         if stale:
             forget(obj)  # rebuilt from the current mesh, weights and rest pose
             cache = None
