@@ -86,6 +86,37 @@ def test_bind_an_empty_mesh():
     harness.assert_exact_round_trip(obj)
 
 
+def test_bind_refuses_armature_modifier_settings_it_cannot_follow():
+    cases = [
+        ("Bone Envelopes", lambda m: setattr(m, "use_bone_envelopes", True)),
+        ("Vertex Groups off", lambda m: setattr(m, "use_vertex_groups", False)),
+        ("vertex group mask", lambda m: setattr(m, "vertex_group", "Lower")),
+        ("Multi Modifier", lambda m: setattr(m, "use_multi_modifier", True)),
+    ]
+    for needle, change in cases:
+        harness.open_fixture("01_bend_tube")
+        obj = bpy.data.objects["Tube"]
+        change(next(m for m in obj.modifiers if m.type == 'ARMATURE'))
+        assert_refused_and_unchanged(obj, needle)
+    harness.assert_exact_round_trip(obj)
+
+
+def test_bind_a_library_override_of_a_linked_character_is_refused():
+    harness.open_fixture("01_bend_tube")
+    library = harness.temp_blend("library")
+    bpy.ops.wm.save_as_mainfile(filepath=library)
+    harness.factory_reset()
+    with bpy.data.libraries.load(library, link=True) as (src, dst):
+        dst.objects = ["Tube", "Armature"]
+    for o in dst.objects:
+        bpy.context.scene.collection.objects.link(o)
+    override = bpy.data.objects["Tube"].override_create(remap_local_usages=True)
+    assert override is not None and override.override_library is not None
+    # The override's mesh stays linked, so it is refused as linked data.
+    assert override.data.library is not None
+    assert_refused_and_unchanged(override, "linked from a library")
+
+
 def test_bind_a_linked_mesh_is_refused_and_a_linked_armature_works():
     harness.open_fixture("01_bend_tube")
     library = harness.temp_blend("library")
@@ -302,6 +333,19 @@ def test_a_bone_scaled_to_nothing():
             assert_matches_blender(obj)
         obj.skinkit.method = 'LBS'
     harness.assert_exact_round_trip(obj)
+
+
+def test_object_scaled_to_zero_after_bind():
+    obj, arm, rest, _ = bound_tube()
+    for name in ("Tube", "Armature"):
+        bpy.data.objects[name].scale = (0.0, 0.0, 0.0)
+        bpy.context.view_layer.update()
+        assert_message_and_rest(obj, "zero scale", rest)
+        obj = harness.assert_exact_round_trip(obj)
+        bpy.data.objects[name].scale = (1.0, 1.0, 1.0)  # and back: it heals without Rebind
+        bpy.context.view_layer.update()
+        assert runtime.status(obj) == ""
+        assert_matches_blender(obj)
 
 
 def huge_rig(num_bones):
