@@ -256,7 +256,7 @@ int32_t skinkit_configure(int32_t threads, int32_t isa) {
             "isa: must be -1 (best), 0 (scalar), 1 (AVX2) or 2 (AVX-512)");
     require(isa < 0 || skinkit::isa_supported(static_cast<skinkit::Isa>(isa)),
             "isa: this CPU does not support that instruction set");
-    g_threads.store(threads > 0 ? threads : 0);
+    g_threads.store(threads > 0 ? std::min(threads, skinkit::kMaxThreads) : 0);
     g_isa.store(isa);
   });
 }

@@ -6,6 +6,10 @@
  *    skinkit_last_error() gives a message for the calling thread;
  *  - arrays are flat and C-contiguous; sizes are passed explicitly; matrices
  *    are row-major 4x4 doubles acting on column vectors (p' = M p);
+ *  - every buffer is naturally aligned for its element type (4 bytes for
+ *    float and int32, 8 for double) and holds at least what its description
+ *    says; a negative count, or one that disagrees with a handle's, is
+ *    refused before the buffer it sizes is read;
  *  - outputs go into caller-owned buffers; bind-time data lives in opaque
  *    handles created and destroyed explicitly.
  */
@@ -70,14 +74,17 @@ SKINKIT_API const char* skinkit_last_error(void);
  * rest_normals:   #V by 3 float or NULL (then out_normals is unavailable).
  * bind_matrices:  #B row-major 4x4 double, each bone's rest matrix in
  *                 skeleton (armature) space.
- * influence_offsets: #V+1 int32 (CSR); influence_bones / influence_weights:
- *                 offsets[V] entries each; weights finite and >= 0, any count
- *                 per vertex; zero weights are dropped; weights are
- *                 normalized per vertex; a vertex whose total is <= 1e-4
- *                 stays at rest.
+ * influence_offsets: #V+1 int32 (CSR): offsets[0] = 0, non-decreasing (all
+ *                 checked before an entry is read); influence_bones /
+ *                 influence_weights: offsets[V] entries each, not NULL when
+ *                 #V > 0; bones in [0, #B); weights finite and >= 0, any count
+ *                 per vertex; zero weights are dropped, a repeated bone's
+ *                 weights summed; weights are normalized per vertex; a vertex
+ *                 whose total is <= 1e-4 stays at rest.
  * max_influences: keep the K heaviest per vertex and renormalize; <= 0 keeps all.
  * flags: skinkit_bind_flags.
- * On success *out_skin owns a new handle (free with skinkit_skin_destroy). */
+ * On success *out_skin owns a new handle (free with skinkit_skin_destroy);
+ * on failure it is set to NULL. */
 SKINKIT_API int32_t skinkit_skin_create(int32_t num_vertices, const float* rest_positions,
                                         const float* rest_normals, int32_t num_bones,
                                         const double* bind_matrices,
@@ -128,8 +135,12 @@ SKINKIT_API int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_ver
  * out_normals:   #V by 3 float or NULL.
  * rest_tangents: #V by 3 float or NULL; out_tangents: #V by 3 or NULL (needs
  *                rest_tangents). Normals follow the inverse transpose of each
- *                vertex's linear map, tangents the map itself; both unit length.
+ *                vertex's linear map, tangents the map itself; both unit length
+ *                (zero where the input vector or the map is degenerate).
  * flags: skinkit_deform_flags.
+ * Finite inputs give finite outputs where every intermediate fits in a float
+ * (no method makes a NaN or an infinity of its own); non-finite
+ * rest_positions or rest_tangents propagate to their vertices.
  * Runs on the threads and instruction set of skinkit_configure.
  * Not thread-safe for concurrent calls on the same handle. */
 SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
@@ -146,7 +157,10 @@ SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int3
  * ignore visibility. out_bones / out_weights: #V by max_influences, heaviest
  * first, weights summing to one. out_report: NULL or 7 int32: welded vertices,
  * dropped triangles, components, hidden components, copied vertices, unseen
- * vertices, visibility ignored (0/1). */
+ * vertices, visibility ignored (0/1). Bones so far from the mesh, for its
+ * size, that their heat vanishes in double precision (some 1e5 of its sizes;
+ * fewer with sliver triangles) can leave the heat system unsolvable:
+ * INVALID_ARGUMENT then, naming it. */
 #define SKINKIT_AUTO_WEIGHTS_NO_VISIBILITY 1u
 SKINKIT_API int32_t skinkit_auto_weights(int32_t num_vertices, const float* positions,
                                          int32_t num_triangles, const int32_t* triangles,
@@ -172,7 +186,7 @@ SKINKIT_API int32_t skinkit_apply_deltas(int32_t count, int32_t num_vertices, co
                                          const float* weights, const float* base, float* out);
 
 /* Threads for deform (<= 0: all cores, or the SKINKIT_THREADS environment
- * variable) and instruction set (-1: the best this CPU has; 0 scalar
+ * variable; at most 256, larger requests are taken as 256) and instruction set (-1: the best this CPU has; 0 scalar
  * baseline, 1 AVX2, 2 AVX-512; refused if the CPU lacks it). Process-wide. */
 SKINKIT_API int32_t skinkit_configure(int32_t threads, int32_t isa);
 

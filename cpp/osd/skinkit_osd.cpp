@@ -16,10 +16,17 @@
 
 using namespace OpenSubdiv;
 
+// The stencil table as OpenSubdiv's factory makes it, StencilTableReal<float>:
+// its StencilTable wrapper static_casts that object to a derived type it is
+// not (undefined behaviour, which UBSan reports), and deleting it through
+// that type would be another.
+using Stencils = Far::StencilTableReal<float>;
+using StencilFactory = Far::StencilTableFactoryReal<float>;
+
 struct skinkit_subdivider {
   int32_t control = 0;
   std::vector<int32_t> faces;  // refined quads
-  std::unique_ptr<const Far::StencilTable> stencils;
+  std::unique_ptr<const Stencils> stencils;
 };
 
 namespace {
@@ -74,6 +81,7 @@ int32_t skinkit_subdivider_create(int32_t num_vertices, int32_t num_faces, const
     for (int64_t i = 0; i < total; ++i)
       require(face_indices[i] >= 0 && face_indices[i] < num_vertices,
               "faces: a vertex index is out of range");
+    require(num_creases >= 0, "creases: negative count");
     require(num_creases == 0 || (crease_edges && crease_weights), "creases: null pointer");
     std::vector<float> sharpness(num_creases);
     for (int32_t c = 0; c < num_creases; ++c) {
@@ -102,12 +110,12 @@ int32_t skinkit_subdivider_create(int32_t num_vertices, int32_t num_faces, const
     Far::TopologyRefiner::UniformOptions uniform(level);
     uniform.fullTopologyInLastLevel = true;
     refiner->RefineUniform(uniform);
-    Far::StencilTableFactory::Options options;
+    StencilFactory::Options options;
     options.generateIntermediateLevels = false;
     options.generateOffsets = true;
     auto s = std::make_unique<skinkit_subdivider>();
     s->control = num_vertices;
-    s->stencils.reset(Far::StencilTableFactory::Create(*refiner, options));
+    s->stencils.reset(StencilFactory::Create(*refiner, options));
     const Far::TopologyLevel& last = refiner->GetLevel(level);
     s->faces.reserve(4 * static_cast<size_t>(last.GetNumFaces()));
     for (int f = 0; f < last.GetNumFaces(); ++f) {
@@ -140,7 +148,7 @@ int32_t skinkit_subdivider_faces(const skinkit_subdivider* s, int32_t* out) {
 int32_t skinkit_subdivider_apply(const skinkit_subdivider* s, const float* cage, float* out) {
   return guarded([&] {
     require(s != nullptr && cage != nullptr && out != nullptr, "subdivider: null pointer");
-    const Far::StencilTable& t = *s->stencils;
+    const Stencils& t = *s->stencils;
     const int* sizes = t.GetSizes().data();
     const Far::Index* offsets = t.GetOffsets().data();
     const Far::Index* indices = t.GetControlIndices().data();

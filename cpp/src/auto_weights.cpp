@@ -40,17 +40,24 @@ Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
   return add(a, scale(ab, t));
 }
 
-// Hash grid over points, for welding and nearest-point queries.
+// Hash grid over points, for welding and nearest-point queries. Cells are
+// counted from `origin`, the corner of the mesh's bounding box: from the
+// coordinates' own origin, a small mesh far from it (or a single point,
+// whose cell is 2e-6 wide) has cell numbers past the range of int64.
 struct Grid {
   double cell;
+  Vec3 origin;
   std::unordered_map<int64_t, std::vector<int32_t>> cells;
   static int64_t key(int64_t x, int64_t y, int64_t z) {
-    return (x * 73856093LL) ^ (y * 19349663LL) ^ (z * 83492791LL);
+    // Unsigned: the products wrap, as a hash may.
+    return static_cast<int64_t>((static_cast<uint64_t>(x) * 73856093ULL) ^
+                                (static_cast<uint64_t>(y) * 19349663ULL) ^
+                                (static_cast<uint64_t>(z) * 83492791ULL));
   }
   std::array<int64_t, 3> coord(const Vec3& p) const {
-    return {static_cast<int64_t>(std::floor(p[0] / cell)),
-            static_cast<int64_t>(std::floor(p[1] / cell)),
-            static_cast<int64_t>(std::floor(p[2] / cell))};
+    return {static_cast<int64_t>(std::floor((p[0] - origin[0]) / cell)),
+            static_cast<int64_t>(std::floor((p[1] - origin[1]) / cell)),
+            static_cast<int64_t>(std::floor((p[2] - origin[2]) / cell))};
   }
   void insert(const Vec3& p, int32_t i) {
     const auto c = coord(p);
@@ -252,7 +259,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   std::vector<int32_t> to_welded(nv);
   std::vector<Vec3> p;  // welded positions
   {
-    Grid grid{weld_eps * 2, {}};
+    Grid grid{weld_eps * 2, lo, {}};
     for (int32_t v = 0; v < nv; ++v) {
       const Vec3 x{d.positions[3 * v], d.positions[3 * v + 1], d.positions[3 * v + 2]};
       const auto c = grid.coord(x);
@@ -462,7 +469,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
 
   // --- hidden components: the weights of the nearest weighted vertex -------------
   if (report.hidden_components > 0) {
-    Grid grid{diag / 64.0, {}};
+    Grid grid{diag / 64.0, lo, {}};
     for (int32_t v = 0; v < n; ++v)
       if (solved[v]) grid.insert(p[v], v);
     for (int32_t v = 0; v < n; ++v) {

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
@@ -89,7 +90,10 @@ dquat frame_rotation(const dvec3& a1, const dvec3& a2, const dvec3& b1, const dv
     const double r = root_of(1.0 - m[0][0] - m[1][1] + m[2][2]), s = 0.5 / r;
     q = dquat((m[0][1] - m[1][0]) * s, (m[2][0] + m[0][2]) * s, (m[1][2] + m[2][1]) * s, 0.5 * r);
   }
-  return canonical(q);
+  // Unit to rounding even when a frame is orthonormal only to ~1e-9 (a bone
+  // 1e-8 of the chain's length, solved by cancellation): the outputs are
+  // documented unit. |q| >= 1/2 here (its largest component is 0.5 r, r >= 1).
+  return canonical(q * (1.0 / norm(q)));
 }
 
 // Unit v made perpendicular to the unit u (v not parallel to u).
@@ -194,12 +198,19 @@ void TwoBoneIKJob::run() const {
   if (twist != 0.0) b = std::cos(twist) * b + std::sin(twist) * glm::cross(u, b);
 
   // Triangle (a, c, reach): the mid joint at x along u and h along b. Heron's
-  // factors keep h accurate near full extension and full fold.
+  // factors keep h accurate near full extension and full fold, in Kahan's
+  // order (sides p >= q >= r, each difference where it is exact): written
+  // as reach + c - a, a needle such as reach << a = c (a target almost on
+  // the root) loses all of reach below c's last bit, and a bone its length.
   double x, h;
   if (reach > 0.0) {
     x = 0.5 * ((a - c) * (a + c) / reach + reach);
-    const double f1 = std::max(0.0, reach + c - a), f2 = std::max(0.0, a + c - reach);
-    const double f3 = std::max(0.0, a + reach - c), f4 = a + reach + c;
+    double p = a, q = c, r = reach;
+    if (p < q) std::swap(p, q);
+    if (q < r) std::swap(q, r);
+    if (p < q) std::swap(p, q);
+    const double f1 = p + (q + r), f2 = std::max(0.0, r - (p - q));
+    const double f3 = r + (p - q), f4 = p + (q - r);
     h = 0.5 * root_of(f1 * f2 * f3 * f4) / reach;
   } else {  // equal bones folded onto the root
     x = 0.0;

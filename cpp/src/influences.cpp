@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "skinkit/error.hpp"
 
@@ -26,14 +27,21 @@ PackedInfluences pack_influences(const SparseInfluences& in, int32_t num_bones,
     throw InvalidArgument("bone_indices/bone_weights: null pointer");
   if (nv > 0 && in.offsets[0] != 0)
     throw InvalidArgument("influence offsets must start at 0");
+  // Every offset before any entry: bones and weights hold offsets[V]
+  // entries, so an inner offset past that (the offsets then decrease later)
+  // would have an earlier vertex read beyond their end.
+  for (int32_t v = 0; v < nv; ++v)
+    if (in.offsets[v + 1] < in.offsets[v])
+      throw InvalidArgument("influence offsets decrease at vertex " + std::to_string(v));
 
   // Pass 1: validate, and find the largest number of distinct non-zero
-  // influences of any vertex.
+  // influences of any vertex (a repeated bone is one influence: its
+  // weights are summed below).
   int32_t max_count = 0;
+  std::vector<int32_t> distinct;  // bind time only
   for (int32_t v = 0; v < nv; ++v) {
     const int32_t b = in.offsets[v], e = in.offsets[v + 1];
-    if (e < b) throw InvalidArgument("influence offsets decrease at vertex " + std::to_string(v));
-    int32_t count = 0;
+    distinct.clear();
     for (int32_t j = b; j < e; ++j) {
       const int32_t bone = in.bones[j];
       const float w = in.weights[j];
@@ -46,9 +54,11 @@ PackedInfluences pack_influences(const SparseInfluences& in, int32_t num_bones,
       if (w < 0.0f)
         throw InvalidArgument("bone_weights: " + at(v, j - b) + " is negative (" +
                               std::to_string(w) + ")");
-      count += w > 0.0f;
+      if (w > 0.0f) distinct.push_back(bone);
     }
-    max_count = std::max(max_count, count);
+    std::sort(distinct.begin(), distinct.end());
+    const auto count = std::unique(distinct.begin(), distinct.end()) - distinct.begin();
+    max_count = std::max(max_count, static_cast<int32_t>(count));
   }
 
   PackedInfluences out;
@@ -59,7 +69,9 @@ PackedInfluences pack_influences(const SparseInfluences& in, int32_t num_bones,
   out.bones.assign(static_cast<size_t>(nv) * k, 0);
   out.weights.assign(static_cast<size_t>(nv) * k, 0.0f);
 
-  std::vector<std::pair<float, int32_t>> scratch;  // (weight, bone), bind time only
+  // (weight, bone), bind time only. Double: repeated bones are summed, and
+  // two finite float weights can sum past FLT_MAX (then inf / inf = NaN).
+  std::vector<std::pair<double, int32_t>> scratch;
   for (int32_t v = 0; v < nv; ++v) {
     scratch.clear();
     for (int32_t j = in.offsets[v]; j < in.offsets[v + 1]; ++j)
@@ -99,7 +111,7 @@ PackedInfluences pack_influences(const SparseInfluences& in, int32_t num_bones,
     // and the surface does not crease there. (If that leaves nothing, the
     // kept weights are used as they are.)
     const double floor = smooth_pruning && static_cast<int32_t>(scratch.size()) > k
-                             ? static_cast<double>(scratch[k].first) / total
+                             ? scratch[k].first / total
                              : 0.0;
     double kept_total = 0.0, reduced_total = 0.0;
     for (int32_t j = 0; j < kept; ++j) {

@@ -115,15 +115,15 @@ class Pool {
 int32_t default_thread_count() {
   if (const char* env = std::getenv("SKINKIT_THREADS")) {
     const long v = std::strtol(env, nullptr, 10);
-    if (v >= 1) return static_cast<int32_t>(std::min<long>(v, 256));
+    if (v >= 1) return static_cast<int32_t>(std::min<long>(v, kMaxThreads));
   }
-  return std::max(1, static_cast<int32_t>(std::thread::hardware_concurrency()));
+  return std::clamp(static_cast<int32_t>(std::thread::hardware_concurrency()), 1, kMaxThreads);
 }
 
 void parallel_for(int64_t n, int64_t min_chunk, int32_t threads,
                   const std::function<void(int64_t, int64_t)>& fn) {
   if (n <= 0) return;
-  if (threads <= 0) threads = default_thread_count();
+  threads = threads <= 0 ? default_thread_count() : std::min(threads, kMaxThreads);
   const int64_t by_size = std::max<int64_t>(1, n / std::max<int64_t>(1, min_chunk));
   const int32_t chunks = static_cast<int32_t>(std::min<int64_t>(threads, by_size));
   if (chunks <= 1) {

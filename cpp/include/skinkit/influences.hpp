@@ -38,11 +38,12 @@ struct PackedInfluences {
 };
 
 // Validates and packs. max_influences <= 0 keeps every influence (K = the
-// largest count of any vertex); otherwise the K largest are kept and
-// renormalized. smooth_pruning: where a vertex has more than K influences,
-// the (K+1)-th largest normalized weight is first subtracted from the kept
-// ones (clamped at zero), so that limiting influences does not crease the
-// surface where the set of the K heaviest bones changes. Throws InvalidArgument naming `bone_indices`/`bone_weights`
+// largest number of distinct bones with non-zero weight of any vertex);
+// otherwise the K largest are kept and renormalized. smooth_pruning: where a
+// vertex has more than K influences, the (K+1)-th largest normalized weight
+// is first subtracted from the kept ones (clamped at zero), so that limiting
+// influences does not crease the surface where the set of the K heaviest
+// bones changes. Throws InvalidArgument naming `bone_indices`/`bone_weights`
 // for out-of-range bones, NaN, infinite or negative weights, bad offsets.
 PackedInfluences pack_influences(const SparseInfluences& in, int32_t num_bones,
                                  int32_t max_influences, int32_t rest_slot,

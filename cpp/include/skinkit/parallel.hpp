@@ -15,6 +15,10 @@ namespace skinkit {
 
 // Threads used by parallel_for: the SKINKIT_THREADS environment variable if
 // set (>= 1), else std::thread::hardware_concurrency(), at least 1.
+// The most threads SkinKit runs: the pool keeps every thread it starts, and
+// a huge request (configure, SKINKIT_THREADS) must not exhaust the process.
+constexpr int32_t kMaxThreads = 256;
+
 int32_t default_thread_count();
 
 // Runs fn(begin, end) over [0, n) in at most `threads` chunks (threads <= 0:
