@@ -14,7 +14,8 @@ with_bpy=0
 [ "${1:-}" = "--with-bpy" ] && with_bpy=1
 
 PACKAGES=(cmake make g++ blender libglm-dev libeigen3-dev libosd-dev libgtest-dev libbenchmark-dev python3-numpy python3-pytest
-          xvfb xauth libgl1-mesa-dri)
+          xvfb xauth libgl1-mesa-dri
+          clang-14 libclang-rt-14-dev)  # scripts/harden.sh: sanitizers, libFuzzer
 # PyPI's bpy wheels: CPython 3.11 in a venv, and the X/GL libraries they link.
 BPY_PACKAGES=(python3.11 python3.11-venv libgl1 libglx0 libice6 libsm6 libx11-6 libxext6 libxfixes3
               libxi6 libxkbcommon0 libxrender1)

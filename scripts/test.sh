@@ -2,7 +2,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Every test: set up and build (with one Blender-as-a-module environment per
 # tested release, see scripts/setup.sh), then ctest: C++ unit tests,
-# plain-Python tests, and the Blender tests on every Blender version.
+# plain-Python tests, and the Blender tests on every Blender version; then,
+# unless ctest was given arguments or SKINKIT_HARDEN=0, scripts/harden.sh
+# (sanitizer builds and fuzzing, ~10 minutes on 2 cores).
 # Extra arguments go to ctest, e.g. -L cpp or -L blender-4.5.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,4 +22,10 @@ for dir in build/bpy/*/; do
   fi
 done
 
-ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
+status=0
+ctest --test-dir build --output-on-failure -j"$(nproc)" "$@" || status=$?
+
+if [ $# -eq 0 ] && [ "${SKINKIT_HARDEN:-1}" != 0 ]; then
+  scripts/harden.sh || status=1
+fi
+exit $status

@@ -11,11 +11,16 @@ add_executable(skinkit_cpp_tests
   cpp/test_methods.cpp
   cpp/test_parallel.cpp
   cpp/test_cor.cpp
-  cpp/test_ik.cpp)
+  cpp/test_ik.cpp
+  cpp/test_concurrency.cpp)
 target_include_directories(skinkit_cpp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
 target_link_libraries(skinkit_cpp_tests PRIVATE skinkit skinkit_core GTest::gtest GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(skinkit_cpp_tests PROPERTIES LABELS cpp)
+
+# Fuzz targets of the C ABI; without SKINKIT_FUZZ, replay tests of their
+# corpora and regressions (labels cpp, fuzz-regression).
+add_subdirectory(fuzz)
 
 # Plain-Python tests of skinkit.core against the built add-on folder.
 add_test(NAME python_core
