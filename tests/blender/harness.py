@@ -120,6 +120,33 @@ def scale_axis(axis, factor):
     return shape
 
 
+def link_into_new_file(names, library_name="library"):
+    """Saves the open file as a library, starts afresh and links the named
+    objects from it into the scene (read-only library data); returns them
+    by name."""
+    library = temp_blend(library_name)
+    bpy.ops.wm.save_as_mainfile(filepath=library)
+    factory_reset()
+    with bpy.data.libraries.load(library, link=True) as (src, dst):
+        dst.objects = list(names)
+    for o in dst.objects:
+        bpy.context.scene.collection.objects.link(o)
+    return {o.name: o for o in dst.objects}
+
+
+def edit_mesh(obj, change):
+    """Applies change(bmesh) to obj's mesh outside Edit Mode, as a script would."""
+    import bmesh
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bm.verts.ensure_lookup_table()
+    change(bm)
+    bm.to_mesh(obj.data)
+    bm.free()
+    obj.data.update()
+    bpy.context.view_layer.update()
+
+
 def select_only(obj):
     for o in bpy.context.view_layer.objects:
         o.select_set(o == obj)

@@ -33,14 +33,7 @@ def assert_at_rest_with_message(obj, needle):
 
 def test_topology_changed_after_bind():
     obj, _ = bound_tube()
-    bm = bmesh.new()
-    bm.from_mesh(obj.data)
-    bm.verts.ensure_lookup_table()
-    bmesh.ops.delete(bm, geom=[bm.verts[5]], context='VERTS')
-    bm.to_mesh(obj.data)
-    bm.free()
-    obj.data.update()
-    bpy.context.view_layer.update()
+    harness.edit_mesh(obj, lambda bm: bmesh.ops.delete(bm, geom=[bm.verts[5]], context='VERTS'))
     assert_at_rest_with_message(obj, "topology")
     bpy.context.scene.frame_set(10)  # scrubbing on keeps it safe
     assert_at_rest_with_message(obj, "topology")

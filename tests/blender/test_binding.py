@@ -220,13 +220,7 @@ def test_failed_rebind_keeps_the_binding():
 
 def test_linked_library_objects_are_refused():
     harness.open_fixture("01_bend_tube")
-    path = harness.temp_blend("library")
-    bpy.ops.wm.save_as_mainfile(filepath=path)
-    bpy.ops.wm.read_homefile(use_empty=True)
-    with bpy.data.libraries.load(path, link=True) as (src, dst):
-        dst.objects = ["Tube", "Armature"]
-    for o in dst.objects:
-        bpy.context.scene.collection.objects.link(o)
+    harness.link_into_new_file(["Tube", "Armature"])
     obj = bpy.data.objects["Tube"]
     assert obj.library is not None
     harness.expect_error(lambda: harness.bind(obj), "linked from a library")

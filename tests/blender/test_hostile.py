@@ -103,13 +103,7 @@ def test_bind_refuses_armature_modifier_settings_it_cannot_follow():
 
 def test_bind_a_library_override_of_a_linked_character_is_refused():
     harness.open_fixture("01_bend_tube")
-    library = harness.temp_blend("library")
-    bpy.ops.wm.save_as_mainfile(filepath=library)
-    harness.factory_reset()
-    with bpy.data.libraries.load(library, link=True) as (src, dst):
-        dst.objects = ["Tube", "Armature"]
-    for o in dst.objects:
-        bpy.context.scene.collection.objects.link(o)
+    harness.link_into_new_file(["Tube", "Armature"])
     override = bpy.data.objects["Tube"].override_create(remap_local_usages=True)
     assert override is not None and override.override_library is not None
     # The override's mesh stays linked, so it is refused as linked data.
@@ -119,13 +113,7 @@ def test_bind_a_library_override_of_a_linked_character_is_refused():
 
 def test_bind_a_linked_mesh_is_refused_and_a_linked_armature_works():
     harness.open_fixture("01_bend_tube")
-    library = harness.temp_blend("library")
-    bpy.ops.wm.save_as_mainfile(filepath=library)
-    harness.factory_reset()
-    with bpy.data.libraries.load(library, link=True) as (src, dst):
-        dst.objects = ["Tube", "Armature"]
-    for o in dst.objects:
-        bpy.context.scene.collection.objects.link(o)
+    harness.link_into_new_file(["Tube", "Armature"])
     linked = bpy.data.objects["Tube"]
     assert linked.library is not None
     harness.expect_error(lambda: harness.bind(linked), "linked from a library")
@@ -156,13 +144,7 @@ def test_a_mesh_bound_in_a_library_then_linked_into_a_shot():
     # silently show a frozen pose.
     obj, _, rest, _ = bound_tube(frame=20)
     saved_shape = harness.evaluated_positions(obj)
-    library = harness.temp_blend("character")
-    bpy.ops.wm.save_as_mainfile(filepath=library)
-    harness.factory_reset()
-    with bpy.data.libraries.load(library, link=True) as (src, dst):
-        dst.objects = ["Tube", "Armature"]
-    for o in dst.objects:
-        bpy.context.scene.collection.objects.link(o)
+    harness.link_into_new_file(["Tube", "Armature"], "character")
     obj = bpy.data.objects["Tube"]
     assert obj.library is not None and obj.skinkit.bound
     for frame in (1, 20):
@@ -257,20 +239,9 @@ def test_unbind_after_the_armature_modifier_or_the_node_group_was_deleted():
 
 # --- the mesh changes after binding --------------------------------------------
 
-def edit_mesh(obj, change):
-    bm = bmesh.new()
-    bm.from_mesh(obj.data)
-    bm.verts.ensure_lookup_table()
-    change(bm)
-    bm.to_mesh(obj.data)
-    bm.free()
-    obj.data.update()
-    bpy.context.view_layer.update()
-
-
 def test_vertices_added_after_bind():
     obj, _, _, _ = bound_tube()
-    edit_mesh(obj, lambda bm: bm.verts.new((0.0, 0.0, 5.0)))
+    harness.edit_mesh(obj, lambda bm: bm.verts.new((0.0, 0.0, 5.0)))
     rest = harness.rest_positions(obj)  # the user's edit is kept, not undone
     assert rest.shape[0] == len(obj.data.vertices)
     assert_message_and_rest(obj, "topology", rest)
@@ -280,7 +251,7 @@ def test_vertices_added_after_bind():
 
 def test_vertices_removed_after_bind():
     obj, _, _, _ = bound_tube()
-    edit_mesh(obj, lambda bm: bmesh.ops.delete(bm, geom=bm.verts[:10], context='VERTS'))
+    harness.edit_mesh(obj, lambda bm: bmesh.ops.delete(bm, geom=bm.verts[:10], context='VERTS'))
     rest = harness.rest_positions(obj)
     assert_message_and_rest(obj, "topology", rest)
     obj = harness.assert_exact_round_trip(obj)
