@@ -227,6 +227,13 @@ def test_unbind_after_the_armature_modifier_or_the_node_group_was_deleted():
     assert obj.modifiers[0].show_viewport and obj.modifiers[0].show_render
     np.testing.assert_array_equal(harness.rest_positions(obj), rest)
 
+    # Renamed and switched on again by hand, it is not added a second time.
+    assert harness.bind(obj) == {'FINISHED'}
+    mod = obj.modifiers[obj.skinkit.armature_modifier]
+    mod.name, mod.show_viewport = "Mine", True
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}
+    assert [(m.name, m.type) for m in obj.modifiers] == [("Mine", 'ARMATURE')]
+
     assert harness.bind(obj) == {'FINISHED'}
     bpy.data.node_groups.remove(obj.modifiers[obj.skinkit.deformer_modifier].node_group)
     bpy.context.view_layer.update()

@@ -289,9 +289,11 @@ def unbind(obj):
         obj.modifiers.remove(deformer)
     mod = bound_armature_modifier(obj)
     if mod is None and obj.type == 'MESH' and s.armature is not None \
-            and s.armature.type == 'ARMATURE':
-        # The Armature modifier was removed while SkinKit deformed: put one
-        # back where SkinKit's was, so the mesh is skinned as before binding.
+            and s.armature.type == 'ARMATURE' \
+            and not any(m.type == 'ARMATURE' and m.object == s.armature for m in obj.modifiers):
+        # The Armature modifier was removed while SkinKit deformed (not just
+        # renamed and switched on again): put one back where SkinKit's was,
+        # so the mesh is skinned as before binding.
         mod = obj.modifiers.new(s.armature_modifier or "Armature", 'ARMATURE')
         mod.object = s.armature
         mod.use_deform_preserve_volume = s.method == 'DQS'
