@@ -61,6 +61,24 @@ void require(bool condition, const char* message) {
   if (!condition) throw skinkit::InvalidArgument(message);
 }
 
+// What skinkit_skin_deform and skinkit_skin_vertex_matrices share: the pose,
+// the spaces, the DQS scale rule and the process-wide run settings.
+skinkit::DeformDesc frame_desc(int32_t method, int32_t num_bones, const double* pose_matrices,
+                               const double* object_to_skeleton,
+                               const double* skeleton_to_object, uint32_t flags) {
+  skinkit::DeformDesc desc;
+  desc.method = static_cast<skinkit::Method>(method);
+  desc.num_bones = num_bones;
+  desc.pose_matrices = pose_matrices;
+  desc.object_to_skeleton = object_to_skeleton;
+  desc.skeleton_to_object = skeleton_to_object;
+  desc.dqs_scale = (flags & SKINKIT_DQS_SCALE_PIVOT) ? skinkit::DqsScale::kPivot
+                                                     : skinkit::DqsScale::kTwoPhase;
+  desc.threads = g_threads.load();
+  desc.isa = g_isa.load();
+  return desc;
+}
+
 }  // namespace
 
 extern "C" {
@@ -164,22 +182,14 @@ int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bone
     require(skin != nullptr, "skin: null handle");
     require((flags & ~static_cast<uint32_t>(SKINKIT_OUTPUT_OFFSETS | SKINKIT_DQS_SCALE_PIVOT)) == 0,
             "flags: unknown bits");
-    skinkit::DeformDesc desc;
-    desc.method = static_cast<skinkit::Method>(method);
-    desc.num_bones = num_bones;
-    desc.pose_matrices = pose_matrices;
-    desc.object_to_skeleton = object_to_skeleton;
-    desc.skeleton_to_object = skeleton_to_object;
+    skinkit::DeformDesc desc = frame_desc(method, num_bones, pose_matrices, object_to_skeleton,
+                                          skeleton_to_object, flags);
     desc.rest_positions = rest_positions;
     desc.output_offsets = (flags & SKINKIT_OUTPUT_OFFSETS) != 0;
     desc.out_positions = out_positions;
     desc.out_normals = out_normals;
     desc.rest_tangents = rest_tangents;
     desc.out_tangents = out_tangents;
-    desc.dqs_scale = (flags & SKINKIT_DQS_SCALE_PIVOT) ? skinkit::DqsScale::kPivot
-                                                       : skinkit::DqsScale::kTwoPhase;
-    desc.threads = g_threads.load();
-    desc.isa = g_isa.load();
     skin->skin.deform(desc);
   });
 }
@@ -223,16 +233,9 @@ int32_t skinkit_skin_vertex_matrices(skinkit_skin* skin, int32_t method, int32_t
     require((flags & ~static_cast<uint32_t>(SKINKIT_DQS_SCALE_PIVOT)) == 0, "flags: unknown bits");
     require(skin->skin.num_vertices() == 0 || out_matrices != nullptr,
             "out_matrices: null pointer");
-    skinkit::DeformDesc desc;
-    desc.method = static_cast<skinkit::Method>(method);
-    desc.num_bones = num_bones;
-    desc.pose_matrices = pose_matrices;
-    desc.object_to_skeleton = object_to_skeleton;
-    desc.skeleton_to_object = skeleton_to_object;
-    desc.dqs_scale = (flags & SKINKIT_DQS_SCALE_PIVOT) ? skinkit::DqsScale::kPivot
-                                                       : skinkit::DqsScale::kTwoPhase;
+    skinkit::DeformDesc desc = frame_desc(method, num_bones, pose_matrices, object_to_skeleton,
+                                          skeleton_to_object, flags);
     desc.out_matrices = out_matrices;
-    desc.threads = g_threads.load();
     skin->skin.deform(desc);
   });
 }

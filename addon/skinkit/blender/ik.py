@@ -74,6 +74,12 @@ def _about(point, rotation):
     return Matrix.Translation(point) @ rotation @ Matrix.Translation(-point)
 
 
+def active_chain(arm):
+    """The chain selected in the panel's list, or None."""
+    s = arm.skinkit
+    return s.ik_chains[s.ik_active] if 0 <= s.ik_active < len(s.ik_chains) else None
+
+
 def chain_error(chain, arm):
     """A message when the chain cannot be solved, else None."""
     bones = arm.pose.bones

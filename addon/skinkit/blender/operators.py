@@ -4,7 +4,7 @@ other selected mesh (a character is often several meshes on one armature)."""
 
 import bpy
 
-from . import binding, runtime
+from . import binding, ik, runtime
 from .binding import BindError
 
 
@@ -185,7 +185,7 @@ class SKINKIT_OT_ik_chain_remove(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         arm = _armature(context)
-        return arm is not None and 0 <= arm.skinkit.ik_active < len(arm.skinkit.ik_chains)
+        return arm is not None and ik.active_chain(arm) is not None
 
     def execute(self, context):
         arm = _armature(context)
@@ -211,12 +211,11 @@ class SKINKIT_OT_bake_ik(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         arm = _armature(context)
-        return arm is not None and 0 <= arm.skinkit.ik_active < len(arm.skinkit.ik_chains)
+        return arm is not None and ik.active_chain(arm) is not None
 
     def execute(self, context):
-        from . import ik
         arm = _armature(context)
-        chain = arm.skinkit.ik_chains[arm.skinkit.ik_active]
+        chain = ik.active_chain(arm)
         message = ik.chain_error(chain, arm)
         if message:
             self.report({'ERROR'}, message)

@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import binding, runtime
+from . import binding, ik, runtime
 
 
 class SKINKIT_PT_skinning(bpy.types.Panel):
@@ -173,7 +173,6 @@ class SKINKIT_UL_ik_chains(bpy.types.UIList):
         row = layout.row(align=True)
         row.prop(item, "enabled", text="")
         row.prop(item, "name", text="", emboss=False)
-        from . import ik
         message = ik.status.get((data.id_data.name, item.name))
         if message:
             row.label(text="", icon='ERROR')
@@ -192,7 +191,6 @@ class SKINKIT_PT_ik(bpy.types.Panel):
         return obj is not None and obj.type == 'ARMATURE'
 
     def draw(self, context):
-        from . import ik
         layout = self.layout
         arm = context.object
         s = arm.skinkit
@@ -201,9 +199,9 @@ class SKINKIT_PT_ik(bpy.types.Panel):
         col = row.column(align=True)
         col.operator("skinkit.ik_chain_add", icon='ADD', text="")
         col.operator("skinkit.ik_chain_remove", icon='REMOVE', text="")
-        if not (0 <= s.ik_active < len(s.ik_chains)):
+        chain = ik.active_chain(arm)
+        if chain is None:
             return
-        chain = s.ik_chains[s.ik_active]
         col = layout.column()
         col.prop_search(chain, "upper", arm.pose, "bones")
         col.prop_search(chain, "lower", arm.pose, "bones")
