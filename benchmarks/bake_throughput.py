@@ -66,7 +66,7 @@ def main():
     p.add_argument("--vertices", type=int, default=50000)
     p.add_argument("--frames", type=int, default=250)
     args = p.parse_args(argv)
-    from skinkit.blender import bake
+    from skinkit.blender.features.bake import bake
     obj = live.build_scene(args.vertices)
     arm = bpy.data.objects["Rig"]
     animate(arm, args.frames)

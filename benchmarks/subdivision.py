@@ -26,7 +26,7 @@ def main():
     p.add_argument("--levels", type=int, default=2)
     p.add_argument("--frames", type=int, default=30)
     args = p.parse_args(argv)
-    from skinkit.blender import bake
+    from skinkit.blender.features.bake import bake
     obj = scenes.tube("Cage", args.vertices, 64, 10.0)
     rest = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
     obj.data.vertices.foreach_get("co", rest)

@@ -17,7 +17,7 @@ import time
 import bpy
 import numpy as np
 
-from skinkit.blender import bake
+from skinkit.blender.features.bake import bake
 from skinkit.core import measure, point_cache
 
 

@@ -39,8 +39,8 @@ def main():
         args = parse(argv)
     except SystemExit as e:
         sys.exit(2 if e.code else 0)
-    from skinkit.blender import bake
-    from skinkit.blender.source import BindError
+    from skinkit.blender.features.bake import bake
+    from skinkit.blender.errors import UserError
     scene = bpy.context.scene
     if args.frames:
         try:
@@ -83,7 +83,7 @@ def main():
         path = args.out.format(blend=blend, object="all", ext="abc")
         try:
             bake.export_alembic(objects, path, frames[0], frames[-1])
-        except (BindError, ValueError, OSError, RuntimeError) as e:
+        except (UserError, ValueError, OSError, RuntimeError) as e:
             print("skinkit-bake: %s" % e, file=sys.stderr)
             sys.exit(3)
         print("skinkit-bake: %d objects, frames %d-%d -> %s" % (len(objects), frames[0],
@@ -92,7 +92,7 @@ def main():
     try:
         written, seconds = bake.bake_to_files(objects, frames, args.format.upper(), path_for,
                                               args.method, subdivision_levels=args.subdivide)
-    except (BindError, ValueError, OSError) as e:
+    except (UserError, ValueError, OSError) as e:
         print("skinkit-bake: %s" % e, file=sys.stderr)
         sys.exit(3)
     for name, path in written.items():

@@ -18,10 +18,10 @@ bl_info = {
 
 
 def register():
-    from . import blender
+    from . import blender  # not at the top: skinkit.core must import without bpy
     blender.register()
 
 
 def unregister():
-    from . import blender
+    from . import blender  # not at the top: skinkit.core must import without bpy
     blender.unregister()

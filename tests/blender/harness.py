@@ -240,7 +240,7 @@ def snapshot(obj):
     """Everything of obj that SkinKit must never lose or change by accident:
     the rest mesh, the weights, the modifier stack, SkinKit's saved settings,
     what the viewport shows and the status message."""
-    from skinkit.blender import runtime
+    from skinkit.blender.deformer import live as runtime
     return {
         "rest": rest_positions(obj),
         "weights": vertex_weights(obj),

@@ -12,7 +12,8 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import bake  # noqa: E402
+from skinkit.blender.errors import UserError  # noqa: E402
+from skinkit.blender.features.bake import bake  # noqa: E402
 from skinkit.core import point_cache  # noqa: E402
 
 
@@ -68,7 +69,7 @@ def test_alembic_export_matches_the_live_deformer():
     if not compat.has_alembic():
         try:
             bake.export_alembic([obj], "/nonexistent.abc", 1, 2)
-        except bake.BindError as e:
+        except UserError as e:
             assert "without Alembic" in str(e)
             print("SKIP this Blender (%s) has no Alembic: checked the message only"
                   % bpy.app.version_string)

@@ -17,7 +17,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import bake  # noqa: E402
+from skinkit.blender.features.bake import bake  # noqa: E402
 
 WRAPPER = os.path.join(harness.ROOT, "scripts", "skinkit-bake")
 

@@ -11,7 +11,9 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import binding, compat, runtime  # noqa: E402
+from skinkit.blender import compat  # noqa: E402
+from skinkit.blender.data import stack  # noqa: E402
+from skinkit.blender.deformer import live as runtime  # noqa: E402
 
 
 def stack_state(obj):
@@ -37,7 +39,7 @@ def test_bind_disables_armature_modifier_and_adds_deformer_after_it():
     assert not mods[arm_index].show_viewport and not mods[arm_index].show_render
     assert mods[arm_index + 1].name == s.deformer_modifier and mods[arm_index + 1].type == 'NODES'
     assert len(mods) == len(before) + 1
-    assert obj.data.attributes.get(binding.ATTRIBUTE) is not None
+    assert obj.data.attributes.get(stack.ATTRIBUTE) is not None
 
 
 def test_unbind_restores_exactly_what_was_there():

@@ -15,7 +15,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import compare  # noqa: E402
+from skinkit.blender.features.compare import compare  # noqa: E402
 
 
 def world(obj):

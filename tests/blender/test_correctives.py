@@ -12,7 +12,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import correctives  # noqa: E402
+from skinkit.blender.data import correctives  # noqa: E402
 
 
 def sculpted_target(obj, bulge=0.05):

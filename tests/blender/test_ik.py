@@ -16,7 +16,7 @@ from mathutils import Vector
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import ik  # noqa: E402
+from skinkit.blender.features.ik import chains as ik  # noqa: E402
 
 
 def leg():
@@ -219,7 +219,7 @@ def test_constraints_on_chain_bones_reach_the_skin_at_the_next_update():
     # In the update that solved the chain the skin follows the plain parent
     # rule; in a window a timer then skins Blender's evaluation of the written
     # pose, constraint included. That timer's call:
-    from skinkit.blender import handlers
+    from skinkit.blender.deformer import handlers
     bpy.context.evaluated_depsgraph_get()
     handlers._reskin()
     diag = harness.bbox_diagonal(harness.rest_positions(obj))

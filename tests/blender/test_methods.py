@@ -13,7 +13,8 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import bake, source  # noqa: E402
+from skinkit.blender.deformer import mesh_skin as source  # noqa: E402
+from skinkit.blender.features.bake import bake  # noqa: E402
 
 
 def error(a, b, diag):
@@ -60,7 +61,7 @@ def test_blend_group_at_zero_and_one_is_blenders_lbs_and_dqs():
     obj.skinkit.method = 'BLEND'
     obj.skinkit.blend_group = "Mix"  # missing: a clear message, rest shape
     bpy.context.scene.frame_set(frames[0])
-    from skinkit.blender import runtime
+    from skinkit.blender.deformer import live as runtime
     assert "Mix" in runtime.status(obj), runtime.status(obj)
     for weight, method in ((0.0, "LBS"), (1.0, "DQS")):
         paint_group(obj, "Mix", weight)

@@ -13,7 +13,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import runtime  # noqa: E402
+from skinkit.blender.deformer import live as runtime  # noqa: E402
 
 
 def bound_tube(frame=18):

@@ -53,7 +53,7 @@ def test_undo_keeps_the_deformer_working():
     harness.bind(obj)
     bpy.context.scene.frame_set(20)
     posed = harness.evaluated_positions(obj)
-    from skinkit.blender import handlers
+    from skinkit.blender.deformer import handlers
     handlers.on_undo()  # what undo_post runs: caches dropped and rebuilt
     bpy.context.scene.frame_set(1)
     bpy.context.scene.frame_set(20)

@@ -11,7 +11,8 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender import binding, weights  # noqa: E402
+from skinkit.blender.data import rig, stack, weights  # noqa: E402
+from skinkit.blender.errors import UserError  # noqa: E402
 
 
 def both(obj, names):
@@ -27,8 +28,8 @@ def test_readers_agree_on_the_fixtures():
                            ("05_real_character", "Figure")):
         harness.open_fixture(name)
         obj = bpy.data.objects[obj_name]
-        mod = binding.armature_modifier(obj)
-        names = binding.deform_bone_names(obj, mod.object)
+        mod = stack.armature_modifier(obj)
+        names = rig.deform_bone_names(obj, mod.object)
         offsets, bones, values = both(obj, names)
         assert offsets[-1] == len(bones) > len(obj.data.vertices) // 2
         # Spot check against the vertex's own groups.
@@ -47,10 +48,10 @@ def test_readers_agree_on_the_fixtures():
 
 
 def test_several_chunks_name_clashes_and_a_failing_node_path():
-    from skinkit.blender import runtime
+    from skinkit.blender.data import updates
     harness.open_fixture("03_humanoid")
     obj = bpy.data.objects["Body"]
-    names = binding.deform_bone_names(obj, binding.armature_modifier(obj).object)
+    names = rig.deform_bone_names(obj, stack.armature_modifier(obj).object)
     assert len(names) > 8
     saved = weights._CHUNK_FLOATS
     weights._CHUNK_FLOATS = 1  # 8 groups per evaluation: this rig needs two
@@ -74,7 +75,7 @@ def test_several_chunks_name_clashes_and_a_failing_node_path():
             np.testing.assert_array_equal(a, b)
     finally:
         weights._CHUNK_FLOATS = saved
-    assert runtime.suspended is False
+    assert not updates.held()
     assert not [o for o in bpy.data.objects if o.name.startswith(".SkinKit")]
     assert not [g for g in bpy.data.node_groups if g.name.startswith(".SkinKit")]
     # A UV map named like a bound bone: the Named Attribute node would read the
@@ -94,12 +95,12 @@ def test_readers_report_nan_and_missing_groups():
         try:
             weights.read_influences(obj, ["Upper", "Lower"], by_nodes=by_nodes)
             raise AssertionError("a NaN weight must be refused")
-        except weights.WeightError as e:
+        except UserError as e:
             assert "Vertex 7" in str(e) and "'Lower'" in str(e), e
         try:
             weights.read_influences(obj, ["Upper", "Nope"], by_nodes=by_nodes)
             raise AssertionError("a missing group must be refused")
-        except weights.WeightError as e:
+        except UserError as e:
             assert "'Nope'" in str(e), e
     assert not [o for o in bpy.data.objects if o.name.startswith(".SkinKit")]
 

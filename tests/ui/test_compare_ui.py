@@ -89,7 +89,7 @@ def steps(n):
               "no warm colours where LBS and DQS differ: %.4f" % twisted_hot)
         check(rest_overlay < 0.0005, "overlay colour without an overlay: %.4f" % rest_overlay)
         check(twisted_overlay > 0.005, "the overlay is not drawn: %.4f" % twisted_overlay)
-        fig = __import__("skinkit.blender.compare", fromlist=["figures"]).figures.get(obj.name)
+        fig = __import__("skinkit.blender.features.compare.compare", fromlist=["figures"]).figures.get(obj.name)
         check(fig is not None and fig.max_distance > 0.01, "no live figures in the panel")
         # A bake from the window runs modal (progress, Esc cancels) and ends with the file.
         state["bake"] = os.path.join(OUT, "forearm.pc2")

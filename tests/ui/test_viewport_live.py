@@ -26,7 +26,7 @@ def steps(n):
     obj = bpy.data.objects["Tube"]
     scene = bpy.context.scene
     if n == 1:
-        from skinkit.blender import panel
+        from skinkit.blender.ui import panel
         original = panel.SKINKIT_PT_skinning.draw
 
         def counting_draw(self, context):

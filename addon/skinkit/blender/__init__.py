@@ -1,16 +1,24 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Everything of SkinKit that uses bpy."""
+"""Everything of SkinKit that uses bpy, in layers whose imports point one way:
 
-from . import compare, corrective_ops, handlers, operators, panel, props
+    ui -> features -> deformer -> data -> compat, errors -> skinkit.core -> skinkit.native
 
-_MODULES = (props, operators, corrective_ops, panel, handlers, compare)
+docs/ARCHITECTURE.md says what each layer holds and where a change goes.
+"""
+
+from . import features, ui
+from .deformer import handlers
 
 
 def register():
-    for module in _MODULES:
-        module.register()
+    ui.register_properties()  # first: everything else reads Object.skinkit
+    handlers.register()
+    ui.register()             # the SkinKit panel before the features' sub-panels
+    features.register()
 
 
 def unregister():
-    for module in reversed(_MODULES):
-        module.unregister()
+    features.unregister()
+    ui.unregister()
+    handlers.unregister()
+    ui.unregister_properties()

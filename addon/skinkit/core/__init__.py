@@ -10,6 +10,8 @@ float32 or float64 in; float32 out. Wrong shapes, dtypes or values raise
 ValueError naming the argument.
 """
 
+import ctypes
+
 import numpy as np
 
 from .. import native
@@ -123,7 +125,6 @@ def configure(threads=0, isa=None):
 
 def runtime_info():
     """{'isa': name, 'threads': count} the native deformer uses now."""
-    import ctypes
     isa, threads = ctypes.c_int32(), ctypes.c_int32()
     native.check(native.lib().skinkit_runtime_info(ctypes.byref(isa), ctypes.byref(threads)))
     return {"isa": native.ISA_NAMES.get(isa.value, "?"), "threads": threads.value}

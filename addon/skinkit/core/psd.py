@@ -10,6 +10,7 @@ relative to its rest; Blender bones point along their local +Y.
 
 import numpy as np
 
+from .. import native
 from .arrays import as_float32, as_float64, output
 
 READERS = ("SWING", "TWIST", "BOTH")
@@ -133,7 +134,6 @@ def apply(deltas, weights, base, out=None):
     """base (V,3) + sum_c weights[c] deltas[c] (C,V,3), natively in one pass
     (zero weights skipped). deltas must be C-contiguous float32 (it is not
     copied when it is)."""
-    from .. import native
     d = as_float32(deltas, "deltas", (None, None, 3))
     w = as_float32(np.asarray(weights, dtype=np.float32).reshape(-1), "weights", (d.shape[0],))
     b = as_float32(base, "base", (d.shape[1], 3))

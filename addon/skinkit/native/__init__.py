@@ -1,9 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The one gateway to the native library: loads it once, declares every
+"""The one gateway to the native libraries: loads each once, declares every
 signature, and turns status codes into Python exceptions.
 
-No bpy here. The library is looked for beside this file (where the build
-puts it) unless SKINKIT_LIBRARY names another path.
+- libskinkit: skinning, correctives' deltas, automatic weights, IK (lib());
+- libskinkit_osd: OpenSubdiv stencils for subdivided bakes (osd()), a
+  separate library so that everything else works where OpenSubdiv's
+  libosdCPU is not installed.
+
+No bpy here. The libraries are looked for beside this file (where the build
+puts them) unless SKINKIT_LIBRARY names another path for libskinkit.
 """
 
 import ctypes
@@ -69,32 +74,58 @@ _SIGNATURES = {
 }
 
 
-def library_path():
-    override = os.environ.get("SKINKIT_LIBRARY")
-    if override:
-        return override
+_OSD_SIGNATURES = {
+    "skinkit_osd_last_error": (ctypes.c_char_p, []),
+    "skinkit_subdivider_create": (_c_int32, [
+        _c_int32, _c_int32, _p_int32, _p_int32, _c_int32, _p_int32, _p_float, _c_int32, _c_int32,
+        ctypes.POINTER(ctypes.c_void_p)]),
+    "skinkit_subdivider_destroy": (None, [ctypes.c_void_p]),
+    "skinkit_subdivider_info": (_c_int32, [ctypes.c_void_p, _p_int32, _p_int32]),
+    "skinkit_subdivider_faces": (_c_int32, [ctypes.c_void_p, _p_int32]),
+    "skinkit_subdivider_apply": (_c_int32, [ctypes.c_void_p, _p_float, _p_float]),
+}
+
+
+def _beside(stem):
     here = os.path.dirname(os.path.abspath(__file__))
-    name = {"win32": "skinkit.dll", "darwin": "libskinkit.dylib"}.get(sys.platform, "libskinkit.so")
+    name = {"win32": stem + ".dll", "darwin": "lib%s.dylib" % stem}.get(sys.platform,
+                                                                      "lib%s.so" % stem)
     return os.path.join(here, name)
 
 
+def library_path():
+    return os.environ.get("SKINKIT_LIBRARY") or _beside("skinkit")
+
+
+def _load(path, signatures, missing, unloadable):
+    """Loads path and declares signatures; SkinKitError with the given
+    messages (formatted with the path, and the loader's error) otherwise."""
+    if not os.path.exists(path):
+        raise SkinKitError(missing % path)
+    try:
+        loaded = ctypes.CDLL(path)
+    except OSError as e:
+        raise SkinKitError(unloadable % (path, e)) from None
+    for name, (restype, argtypes) in signatures.items():
+        fn = getattr(loaded, name)
+        fn.restype = restype
+        fn.argtypes = argtypes
+    return loaded
+
+
 _lib = None
+_osd = None
 
 
 def lib():
-    """The loaded library with checked signatures (loaded on first use)."""
+    """The loaded libskinkit with checked signatures (loaded on first use)."""
     global _lib
     if _lib is None:
         path = library_path()
-        if not os.path.exists(path):
-            raise SkinKitError(
-                "SkinKit's native library is missing (%s); build the add-on with CMake "
-                "or install the packaged skinkit.zip" % path)
-        loaded = ctypes.CDLL(path)
-        for name, (restype, argtypes) in _SIGNATURES.items():
-            fn = getattr(loaded, name)
-            fn.restype = restype
-            fn.argtypes = argtypes
+        loaded = _load(path, _SIGNATURES,
+                       "SkinKit's native library is missing (%s); build the add-on with CMake "
+                       "or install the packaged skinkit.zip",
+                       "SkinKit's native library %s could not load: %s")
         version = loaded.skinkit_abi_version()
         if version != ABI_VERSION:
             raise SkinKitError(
@@ -102,6 +133,18 @@ def lib():
                 % (path, version, ABI_VERSION))
         _lib = loaded
     return _lib
+
+
+def osd():
+    """The loaded libskinkit_osd (subdivision), loaded on first use."""
+    global _osd
+    if _osd is None:
+        _osd = _load(_beside("skinkit_osd"), _OSD_SIGNATURES,
+                     "SkinKit was built without OpenSubdiv (libosd-dev): subdivision is not "
+                     "available (%s is missing)",
+                     "SkinKit's subdivision library %s could not load (is OpenSubdiv's "
+                     "libosdCPU installed?): %s")
+    return _osd
 
 
 def declare(name, restype, argtypes):
@@ -114,16 +157,25 @@ def declare(name, restype, argtypes):
         fn.argtypes = argtypes
 
 
-def check(status):
-    """Raises for a non-zero status, with the library's message."""
-    if status == OK:
-        return
-    message = lib().skinkit_last_error().decode("utf-8", "replace")
+def _raise(status, message):
     if status == ERROR_INVALID_ARGUMENT:
         raise ValueError(message)
     if status == ERROR_OUT_OF_MEMORY:
         raise MemoryError(message)
     raise SkinKitError(message or "SkinKit internal error")
+
+
+def check_osd(status):
+    """check() for libskinkit_osd's entry points (the same status codes)."""
+    if status != OK:
+        _raise(status, osd().skinkit_osd_last_error().decode("utf-8", "replace"))
+
+
+def check(status):
+    """Raises for a non-zero status, with the library's message."""
+    if status == OK:
+        return
+    _raise(status, lib().skinkit_last_error().decode("utf-8", "replace"))
 
 
 def _pointer(ctype, dtype):

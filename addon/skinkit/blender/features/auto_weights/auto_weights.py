@@ -4,13 +4,17 @@ groups, for the deform bones of the mesh's armature (from its Armature
 modifier, its armature parent, or a selected armature, as Ctrl+P > With
 Automatic Weights finds it)."""
 
-import re
 import time
 
 import numpy as np
 
-from .. import core
-from .source import BindError, rest_positions, triangles
+from .... import core
+from ....core.mirror import mirror_name, mirror_partners
+from ... import compat
+from ...data.mesh import rest_positions, triangles
+from ...data.weights import dense_weights
+from ...deformer import live
+from ...errors import UserError
 
 # Units the weights are written in: exact in float32, and each vertex's
 # weights sum to exactly one (largest-remainder rounding), while Blender's
@@ -20,7 +24,7 @@ _QUANTUM = 1 << 14
 
 
 def find_armature(obj, context):
-    """The armature to weight obj for, or raises BindError."""
+    """The armature to weight obj for, or raises UserError."""
     for mod in obj.modifiers:
         if mod.type == 'ARMATURE' and mod.object is not None:
             return mod.object
@@ -29,7 +33,7 @@ def find_armature(obj, context):
     selected = [o for o in getattr(context, "selected_objects", []) if o.type == 'ARMATURE']
     if len(selected) == 1:
         return selected[0]
-    raise BindError("No armature for '%s': give it an Armature modifier or an armature parent, "
+    raise UserError("No armature for '%s': give it an Armature modifier or an armature parent, "
                     "or select one armature with it" % obj.name)
 
 
@@ -43,7 +47,6 @@ def bone_segments(obj, arm, only_selected=False):
     m_arm = np.array(arm.matrix_world, dtype=np.float64)
     to_mesh = np.eye(4) if np.array_equal(m_obj, m_arm) else np.linalg.pinv(m_obj) @ m_arm
     names, heads, tails = [], [], []
-    from . import compat
     for bone in arm.data.bones:
         if not bone.use_deform or (only_selected and not compat.bone_selected(arm, bone)):
             continue
@@ -51,32 +54,11 @@ def bone_segments(obj, arm, only_selected=False):
         heads.append(tuple(bone.head_local))
         tails.append(tuple(bone.tail_local))
     if not names:
-        raise BindError("Armature '%s' has no %sdeform bones" % (
+        raise UserError("Armature '%s' has no %sdeform bones" % (
             arm.name, "selected " if only_selected else ""))
     h = np.array(heads, dtype=np.float64) @ to_mesh[:3, :3].T + to_mesh[:3, 3]
     t = np.array(tails, dtype=np.float64) @ to_mesh[:3, :3].T + to_mesh[:3, 3]
     return names, h, t
-
-
-def mirror_name(name):
-    """The bone name on the other side (.L/.R, _L/_R, Left/Right), or name."""
-    for a, b in ((r"([._ -])L$", r"\1R"), (r"([._ -])R$", r"\1L"), (r"([._ -])l$", r"\1r"),
-                 (r"([._ -])r$", r"\1l"), (r"Left", "Right"), (r"Right", "Left")):
-        if re.search(a, name):
-            return re.sub(a, b, name, count=1)
-    return name
-
-
-def mirror_partners(positions):
-    """For each vertex, the index of the vertex at its position mirrored
-    across local X (within 1e-4 of the mesh size), or -1."""
-    positions = np.asarray(positions, dtype=np.float64)
-    diag = float(np.linalg.norm(positions.max(0) - positions.min(0))) or 1.0
-    key = np.round(positions / (1e-4 * diag)).astype(np.int64)
-    lookup = {tuple(k): i for i, k in enumerate(key)}
-    flipped = key.copy()
-    flipped[:, 0] = -flipped[:, 0]
-    return np.array([lookup.get(tuple(k), -1) for k in flipped], dtype=np.int64)
 
 
 def _mirror(dense, positions, names):
@@ -150,12 +132,12 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
         mirror_x=False):
     """Computes and writes the weights; returns a report dict."""
     if obj.type != 'MESH':
-        raise BindError("'%s' is not a mesh" % obj.name)
+        raise UserError("'%s' is not a mesh" % obj.name)
     mesh = obj.data
     if len(mesh.vertices) == 0:
-        raise BindError("'%s' has no vertices" % obj.name)
+        raise UserError("'%s' has no vertices" % obj.name)
     if obj.library is not None or getattr(mesh, "library", None) is not None:
-        raise BindError("'%s' is linked from a library: make it local first" % obj.name)
+        raise UserError("'%s' is linked from a library: make it local first" % obj.name)
     arm = find_armature(obj, context)
     names, heads, tails = bone_segments(obj, arm, only_selected)
     # Locked groups keep their weights: the others share what they leave.
@@ -163,10 +145,9 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
               and obj.vertex_groups[n].lock_weight]
     keep = [i for i, n in enumerate(names) if n not in locked]
     if not keep:
-        raise BindError("Every deform bone's vertex group of '%s' is locked" % obj.name)
+        raise UserError("Every deform bone's vertex group of '%s' is locked" % obj.name)
     locked_total = None
     if locked:
-        from .weights import dense_weights
         dense = dense_weights(obj, locked)
         locked_total = np.clip(sum(dense[n] for n in locked), 0.0, 1.0)
         names, heads, tails = [names[i] for i in keep], heads[keep], tails[keep]
@@ -174,7 +155,7 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
     tris = triangles(mesh)
     lengths = np.linalg.norm(tails - heads, axis=1)
     if np.any(lengths <= 0):
-        raise BindError("Bone '%s' has zero length" % names[int(np.argmin(lengths))])
+        raise UserError("Bone '%s' has zero length" % names[int(np.argmin(lengths))])
     start = time.perf_counter()
     wm = getattr(context, "window_manager", None)
     if wm is not None and wm.windows:
@@ -184,7 +165,7 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
         indices, weights, report = core.auto_weights(positions, tris, heads, tails,
                                                      max_influences=k, smoothing=smoothing)
     except ValueError as e:
-        raise BindError("Automatic weights for '%s' failed: %s" % (obj.name, e)) from None
+        raise UserError("Automatic weights for '%s' failed: %s" % (obj.name, e)) from None
     finally:
         if wm is not None and wm.windows:
             wm.progress_end()
@@ -202,9 +183,8 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
     report.update(seconds=time.perf_counter() - start, bones=len(names), vertices=len(positions),
                   skipped_locked=skipped, mirrored=mirrored, armature=arm.name)
     if obj.skinkit.bound:  # the live deformer reads the new weights
-        from . import runtime
-        runtime.forget(obj)
-        runtime.request_update(obj)
+        live.forget(obj)
+        live.request_update(obj)
     return report
 
 

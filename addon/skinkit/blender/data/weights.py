@@ -11,18 +11,17 @@ with one result:
 - by_loop: a Python loop over the vertices and their groups, safe anywhere.
 """
 
+import collections
 import contextlib
 
 import bpy
 import numpy as np
 
-from . import compat
+from .. import compat
+from ..errors import UserError
+from .updates import live_updates_held
 
 _CHUNK_FLOATS = 32 * 1024 * 1024  # bound on groups x vertices stored per evaluation (128 MB)
-
-
-class WeightError(Exception):
-    """A vertex group is missing or holds an invalid weight."""
 
 
 def _group_indices(obj, names):
@@ -30,7 +29,7 @@ def _group_indices(obj, names):
     for name in names:
         group = obj.vertex_groups.get(name)
         if group is None:
-            raise WeightError("Vertex group '%s' is missing: its bone's group was renamed or "
+            raise UserError("Vertex group '%s' is missing: its bone's group was renamed or "
                               "deleted. Press Rebind." % name)
         indices.append(group.index)
     return indices
@@ -101,45 +100,41 @@ def _nodes_can_read(mesh, names):
 
 def _by_nodes(obj, names):
     """(vertex, slot, weight) entries through a temporary Geometry Nodes evaluation."""
-    from . import runtime
     mesh = obj.data
     count = len(mesh.vertices)
     vertices, slots, values = [], [], []
     buffer = np.empty(count, dtype=np.float32)
     chunk_size = int(np.clip(_CHUNK_FLOATS // max(count, 1), 8, 64))
-    suspended = runtime.suspended
     reader = group = None
-    try:
-        runtime.suspended = True  # the temporary object shares the mesh: no live updates meanwhile
-        reader = bpy.data.objects.new(".SkinKit Weight Reader", mesh)
-        bpy.context.scene.collection.objects.link(reader)
-        modifier = reader.modifiers.new("read", 'NODES')
-        for start in range(0, len(names), chunk_size):
-            chunk = names[start:start + chunk_size]
-            if group is not None:
-                modifier.node_group = None
-                bpy.data.node_groups.remove(group)
-                group = None
-            group = _reader_group(chunk)
-            modifier.node_group = group
-            evaluated = reader.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
-            if len(evaluated.vertices) != count:
-                raise RuntimeError("the weight reader saw %d vertices, the mesh has %d"
-                                   % (len(evaluated.vertices), count))
-            for i in range(len(chunk)):
-                evaluated.attributes["skinkit_w%d" % i].data.foreach_get("value", buffer)
-                nz = np.flatnonzero(buffer)  # NaN counts as non-zero: it is reported later
-                vertices.append(nz)
-                slots.append(np.full(len(nz), start + i, dtype=np.int64))
-                values.append(buffer[nz].copy())
-    finally:
+    # The temporary object shares the mesh: no live updates meanwhile.
+    with live_updates_held():
         try:
+            reader = bpy.data.objects.new(".SkinKit Weight Reader", mesh)
+            bpy.context.scene.collection.objects.link(reader)
+            modifier = reader.modifiers.new("read", 'NODES')
+            for start in range(0, len(names), chunk_size):
+                chunk = names[start:start + chunk_size]
+                if group is not None:
+                    modifier.node_group = None
+                    bpy.data.node_groups.remove(group)
+                    group = None
+                group = _reader_group(chunk)
+                modifier.node_group = group
+                evaluated = reader.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+                if len(evaluated.vertices) != count:
+                    raise RuntimeError("the weight reader saw %d vertices, the mesh has %d"
+                                       % (len(evaluated.vertices), count))
+                for i in range(len(chunk)):
+                    evaluated.attributes["skinkit_w%d" % i].data.foreach_get("value", buffer)
+                    nz = np.flatnonzero(buffer)  # NaN counts as non-zero: it is reported later
+                    vertices.append(nz)
+                    slots.append(np.full(len(nz), start + i, dtype=np.int64))
+                    values.append(buffer[nz].copy())
+        finally:
             if reader is not None:
                 bpy.data.objects.remove(reader)
             if group is not None:
                 bpy.data.node_groups.remove(group)
-        finally:
-            runtime.suspended = suspended
     if not vertices:
         return np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.float32)
     return np.concatenate(vertices), np.concatenate(slots), np.concatenate(values)
@@ -155,23 +150,28 @@ def _read(obj, names, by_nodes):
     return _by_loop(obj, names)
 
 
+class Influences(collections.namedtuple("Influences", "offsets bones weights")):
+    """Per-vertex bone weights in CSR form: vertex v's entries are
+    [offsets[v], offsets[v+1]); offsets (V+1,) int32, bones (nnz,) int32,
+    weights (nnz,) float32."""
+
+
 def read_influences(obj, bone_names, by_nodes=False):
-    """CSR influences (offsets (V+1,) int32, bones (nnz,) int32 slots into
-    bone_names, weights (nnz,) float32) from the vertex groups named in
+    """Influences (bones are slots into bone_names) from the vertex groups named in
     bone_names; other groups are skipped, and so are zero weights.
-    Raises WeightError for a missing group or a NaN or negative weight."""
+    Raises UserError for a missing group or a NaN or negative weight."""
     vertex, slot, weight = _read(obj, list(bone_names), by_nodes)
     bad = np.flatnonzero(~np.isfinite(weight) | (weight < 0))
     if bad.size:
         entry = int(bad[np.argmin(vertex[bad])])
-        raise WeightError("Vertex %d has an invalid weight (%r) in group '%s'; fix the weights "
+        raise UserError("Vertex %d has an invalid weight (%r) in group '%s'; fix the weights "
                           "and press Rebind" % (int(vertex[entry]), float(weight[entry]),
                                                 bone_names[int(slot[entry])]))
     count = len(obj.data.vertices)
     order = np.lexsort((slot, vertex))  # by vertex, then slot: the same for both readers
     offsets = np.zeros(count + 1, dtype=np.int32)
     np.cumsum(np.bincount(vertex, minlength=count), out=offsets[1:])
-    return offsets, slot[order].astype(np.int32), weight[order]
+    return Influences(offsets, slot[order].astype(np.int32), weight[order])
 
 
 def dense_weights(obj, names):

@@ -1,64 +1,55 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""DeformSource: one mesh's native skin and everything that feeds it per
-frame, shared by the live deformer (runtime.py) and the bake (bake.py).
+"""MeshSkin: one mesh's native skin and everything that feeds it per frame,
+shared by the live deformer (live.py) and the bake.
 
 Built once (bind time: rest shape, vertex-group weights, bone slots, shape
 key deltas); per frame it gathers the pose from the evaluated armature and
-the object-to-armature transform, and deforms.
+the mesh-to-armature transform (FrameInputs), and deforms.
 """
 
+import collections
 import hashlib
 
 import numpy as np
 
-from .. import core, native
-from .bone_slots import BoneSlots
-from . import correctives, shape_keys
-from .shape_keys import ShapeKeyRest
-from .weights import WeightError, dense_weights, read_influences
+from ... import core, native
+from .. import compat
+from ..data import correctives, shape_keys
+from ..data.bone_slots import BoneSlots
+from ..data.mesh import object_to_armature, rest_positions, triangles
+from ..data.shape_keys import ShapeKeyRest
+from ..data.weights import dense_weights, read_influences
+from ..errors import UserError
 
 # Mesh attribute caching the COR centers (rest object space), saved with the
 # .blend; Object.skinkit.cor_key says which inputs they were computed from.
 CENTERS_ATTRIBUTE = "skinkit_cor_center"
 
 
-class BindError(Exception):
-    """A problem the user can fix; the message says what and how."""
+_LAST = object()  # frame_rest(): the correctives of the last frame_inputs()
 
 
-def rest_positions(mesh):
-    """(V,3) float32 rest positions, mesh object space (never modified)."""
-    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-    mesh.vertices.foreach_get("co", co)
-    return co.reshape(-1, 3)
-
-
-def object_to_armature(obj_eval, arm_eval):
-    """Blender's premat: armature.matrix_world^-1 @ mesh.matrix_world, float64."""
-    return (np.array(arm_eval.matrix_world.inverted_safe(), dtype=np.float64)
-            @ np.array(obj_eval.matrix_world, dtype=np.float64))
-
-
-def triangles(mesh):
-    """(T,3) int32 vertex indices of the mesh's triangulation."""
-    mesh.calc_loop_triangles()
-    tris = np.empty(len(mesh.loop_triangles) * 3, dtype=np.int32)
-    mesh.loop_triangles.foreach_get("vertices", tris)
-    return tris.reshape(-1, 3)
+class FrameInputs(collections.namedtuple(
+        "FrameInputs", "pose object_to_armature shape_state corrective_weights correctives")):
+    """Everything one frame's deformation depends on: pose, (S,4,4) float64
+    skinning pose per bone slot in armature space; object_to_armature, (4,4)
+    float64 from the mesh's object space to the armature's; shape_state, the
+    shape keys' (values, relative keys) or None; corrective_weights, (C,) or
+    None, with the Correctives they belong to. Self-contained, so a worker
+    thread can deform a frame while the main thread evaluates the next."""
 
 
 def dqs_scale_mode(settings):
     """'two_phase' or 'pivot' for Object.skinkit: AUTO follows this
     Blender's own Preserve Volume (pivot from 4.0)."""
-    from . import compat
     mode = settings.dqs_scale
     if mode == 'AUTO':
         return compat.preserve_volume_scale_mode()
     return {'TWO_PHASE': "two_phase", 'PIVOT': "pivot"}[mode]
 
 
-class DeformSource:
-    """obj deformed by the bones bone_names of arm_obj. Raises BindError.
+class MeshSkin:
+    """obj deformed by the bones bone_names of arm_obj. Raises UserError.
     fast_read: read weights through Geometry Nodes (operators and bakes only,
     not inside depsgraph handlers; see weights.py)."""
 
@@ -76,13 +67,10 @@ class DeformSource:
         self.correctives = None      # correctives.Correctives, refreshed per frame
         self.corrective_weights = None
         self.rest = rest_positions(obj.data)
-        try:
-            self.influences = read_influences(obj, self.bone_names, by_nodes=fast_read)
-        except WeightError as e:
-            raise BindError(str(e)) from None
+        self.influences = read_influences(obj, self.bone_names, by_nodes=fast_read)
         self.slots = BoneSlots(arm_obj, self.bone_names)
         # Vertices whose B-Bone split depends on where they are.
-        offsets, bones, _ = self.influences
+        offsets, bones = self.influences.offsets, self.influences.bones
         vertex = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
         on_bbone = np.asarray(self.slots.segments, dtype=np.int64)[bones] > 0 if len(bones) else []
         self.bbone_vertices = np.unique(vertex[on_bbone]) if len(bones) else np.empty(0, np.int64)
@@ -113,7 +101,7 @@ class DeformSource:
         undeformed positions ((V,3), object space) lie in armature space."""
         positions_armature = positions @ to_armature[:3, :3].T + to_armature[:3, 3]
         offsets, bones, weights = self.slots.split_influences(
-            self.armature, *self.influences, positions_armature)
+            self.armature, self.influences, positions_armature)
         try:
             skin = core.Skin(self.rest, self.slots.bind_matrices(arm_eval), offsets, bones,
                              weights, max_influences=self.max_influences,
@@ -125,7 +113,7 @@ class DeformSource:
             if self.centers is not None:
                 skin.set_centers(self.centers)
         except (ValueError, MemoryError, native.SkinKitError) as e:
-            raise BindError("Cannot bind '%s': %s" % (self.obj.name, e)) from None
+            raise UserError("Cannot bind '%s': %s" % (self.obj.name, e)) from None
         self.close()
         self.skin = skin
         self.split_object_to_armature = to_armature
@@ -137,14 +125,14 @@ class DeformSource:
         index = {pb.name: i for i, pb in enumerate(pose_bones)}
         missing = [n for n in self.bone_names if n not in index]
         if missing:
-            raise BindError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
+            raise UserError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
                             "Rebind to bind the current bones, or undo."
                             % (missing[0], self.armature.name))
         self.pose_index = np.array([index[n] for n in self.bone_names], dtype=np.intp)
         self.pose_buffer = np.empty(len(pose_bones) * 16, dtype=np.float32)
 
     def check_bones(self):
-        """Raises BindError if a bound bone was renamed or deleted since binding
+        """Raises UserError if a bound bone was renamed or deleted since binding
         (looked up again if only the order changed). B Python lookups."""
         pose_bones = self.armature.pose.bones
         if len(pose_bones) * 16 == len(self.pose_buffer) and all(
@@ -153,10 +141,8 @@ class DeformSource:
         self._lookup_pose_bones()
 
     def frame_inputs(self, depsgraph, solved=None):
-        """This frame's (slot pose (S,4,4), object_to_armature (4,4), shape-key
-        state or None): everything the deformation depends on. solved:
-        {bone name: pose matrix} that replace the evaluated ones (IK just
-        wrote them)."""
+        """This frame's FrameInputs. solved: {bone name: pose matrix} that
+        replace the evaluated ones (IK just wrote them)."""
         arm_eval = self.armature.evaluated_get(depsgraph)
         arm_eval.pose.bones.foreach_get("matrix", self.pose_buffer)
         # foreach_get yields column-major matrices: transpose to row-major.
@@ -180,7 +166,8 @@ class DeformSource:
             if not (np.allclose(to_armature, self.split_object_to_armature, rtol=0.0, atol=1e-7)
                     and np.array_equal(positions[self.bbone_vertices], self.split_positions)):
                 self._bind(arm_eval, to_armature, positions)
-        return pose, to_armature, shape_state
+        return FrameInputs(pose, to_armature, shape_state, self.corrective_weights,
+                           self.correctives)
 
     def prepare(self, method, blend_group=""):
         """Makes sure the per-vertex data of method is in the skin: BLEND's
@@ -190,7 +177,7 @@ class DeformSource:
         if method == "BLEND" and (self.blend_factors is None or self.blend_group != blend_group):
             if blend_group:
                 if blend_group not in self.obj.vertex_groups:
-                    raise BindError("Vertex group '%s' for the LBS/DQS blend is missing from '%s'; "
+                    raise UserError("Vertex group '%s' for the LBS/DQS blend is missing from '%s'; "
                                     "pick another in the SkinKit panel" % (blend_group,
                                                                             self.obj.name))
                 factors = dense_weights(self.obj, [blend_group])[blend_group]
@@ -212,7 +199,6 @@ class DeformSource:
         return h.hexdigest()
 
     def _load_or_compute_centers(self):
-        from . import compat
         mesh = self.obj.data
         key = self.centers_key()
         attr = mesh.attributes.get(CENTERS_ATTRIBUTE)
@@ -235,25 +221,25 @@ class DeformSource:
     def deform(self, method, inputs, out, dqs_scale="two_phase"):
         """Deforms into out ((V,3) float32) from frame_inputs(); prepare()
         must have run for BLEND and COR."""
-        pose, to_armature, shape_state = inputs
+        to_armature = inputs.object_to_armature
         try:
             from_armature = np.linalg.inv(to_armature)
         except np.linalg.LinAlgError:
-            raise BindError("'%s' or its armature has a zero scale" % self.obj.name) from None
-        rest = self.frame_rest(shape_state, weights=getattr(inputs, "weights", None),
-                               evaluated=getattr(inputs, "correctives", None))
-        self.skin.deform(method, pose, to_armature, from_armature, out=out, rest_positions=rest,
-                         dqs_scale=dqs_scale)
+            raise UserError("'%s' or its armature has a zero scale" % self.obj.name) from None
+        rest = self.frame_rest(inputs.shape_state, weights=inputs.corrective_weights,
+                               evaluated=inputs.correctives)
+        self.skin.deform(method, inputs.pose, to_armature, from_armature, out=out,
+                         rest_positions=rest, dqs_scale=dqs_scale)
         return out
 
-    def frame_rest(self, shape_state, without=(), weights=None, evaluated=None):
+    def frame_rest(self, shape_state, without=(), weights=_LAST, evaluated=None):
         """This frame's undeformed shape: the rest positions after shape keys
         and correctives (leaving out the correctives named in `without`), or
         None when that is the bound rest shape. weights, evaluated: that
-        frame's corrective weights and the Correctives they belong to
-        (default: the last frame_inputs')."""
+        frame's corrective weights (None: no correctives) and the Correctives
+        they belong to (default: the last frame_inputs')."""
         rest = self.shape.rest(shape_state) if shape_state is not None else None
-        if weights is None:
+        if weights is _LAST:
             weights, evaluated = self.corrective_weights, self.correctives
         w = weights
         if w is not None and evaluated is not None:
@@ -264,8 +250,9 @@ class DeformSource:
 
     def vertex_matrices(self, method, inputs, dqs_scale="two_phase"):
         """(V,3,4): each vertex's skinning map at the pose of inputs."""
-        pose, to_armature, _ = inputs
-        return self.skin.vertex_matrices(method, pose, to_armature, np.linalg.inv(to_armature),
+        to_armature = inputs.object_to_armature
+        return self.skin.vertex_matrices(method, inputs.pose, to_armature,
+                                         np.linalg.inv(to_armature),
                                          dqs_scale=dqs_scale)
 
     def close(self):

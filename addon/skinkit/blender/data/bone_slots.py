@@ -63,9 +63,10 @@ class BoneSlots:
                 out[first + a] = bone_pose[i] @ _matrix(pb.bbone_segment_matrix(a, rest=False))
         return out
 
-    def split_influences(self, arm_obj, offsets, bones, weights, positions_armature):
-        """CSR influences over bound bones -> CSR over slots. positions_armature:
+    def split_influences(self, arm_obj, influences, positions_armature):
+        """Influences over bound bones -> Influences over slots. positions_armature:
         (V,3) rest positions in armature space (where the split is decided)."""
+        offsets, bones, weights = influences
         if not self.has_bbones:
             return offsets, bones, weights
         vertex = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))

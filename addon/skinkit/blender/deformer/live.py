@@ -14,10 +14,14 @@ import traceback
 import bpy
 import numpy as np
 
-from . import binding, compare, compat
-from . import shape_keys
-from .shape_keys import ShapeKeyRest
-from .source import BindError, DeformSource, dqs_scale_mode, rest_positions
+from .. import compat
+from ..data import shape_keys, stack, updates
+from ..data.mesh import rest_positions, topology_counts, topology_signature
+from ..data.rig import armature_signature, deform_bone_names
+from ..data.shape_keys import ShapeKeyRest
+from ..errors import UserError
+from . import hooks
+from .mesh_skin import MeshSkin, dqs_scale_mode
 
 
 def _topology_changed(obj, bound_vertices):
@@ -29,19 +33,19 @@ def _topology_changed(obj, bound_vertices):
 
 
 def _effective_bones(obj):
-    """The bound bones that deform now. Raises BindError if a bound bone is gone
+    """The bound bones that deform now. Raises UserError if a bound bone is gone
     or a bone that was not bound deforms now (both need a Rebind)."""
     s = obj.skinkit
     bones = s.armature.data.bones
     bound = [b.name for b in s.bones]
     missing = [n for n in bound if n not in bones]
     if missing:
-        raise BindError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
+        raise UserError("Bone '%s' is missing from armature '%s' (renamed or deleted). Press "
                         "Rebind to bind the current bones, or undo." % (missing[0], s.armature.name))
     bound_set = set(bound)
-    new = [n for n in binding.deform_bone_names(obj, s.armature) if n not in bound_set]
+    new = [n for n in deform_bone_names(obj, s.armature) if n not in bound_set]
     if new:
-        raise BindError("Bone '%s' of '%s' deforms '%s' now but was not bound. Press Rebind."
+        raise UserError("Bone '%s' of '%s' deforms '%s' now but was not bound. Press Rebind."
                         % (new[0], s.armature.name, obj.name))
     return [n for n in bound if bones[n].use_deform]
 
@@ -49,44 +53,42 @@ def _effective_bones(obj):
 class _Cache:
     """Bind-time data of one object; valid while its mesh, mode and binding stay."""
 
-    def __init__(self, obj, depsgraph, source=None, fast_read=False):
-        """Builds the DeformSource (weights, skin) with depsgraph, or takes source."""
+    def __init__(self, obj, depsgraph, skin=None, fast_read=False):
+        """Builds the MeshSkin (weights, skin) with depsgraph, or takes skin."""
         s = obj.skinkit
         self.mode = obj.mode
         self.mesh = obj.data
         self.failure = None
-        self.source = None
+        self.skin = None
         self.last_state = None
-        self.compare_state = None  # compare.State, made on the first compared frame
         self.needs_check = False  # check bones on every update until an error clears
         mesh = obj.data
-        self.counts = binding.topology_counts(mesh)
+        self.counts = topology_counts(mesh)
         if not compat.is_editable(mesh):
             self.failure = _read_only(obj)
             return
-        if len(mesh.vertices) != s.vertex_count or binding.topology_signature(mesh) != s.topology:
+        if len(mesh.vertices) != s.vertex_count or topology_signature(mesh) != s.topology:
             self.failure = _topology_changed(obj, s.vertex_count)
             return
         if s.armature is None or s.armature.type != 'ARMATURE':
             self.failure = _armature_missing(obj)
             return
-        self.armature_signature = binding.armature_signature(s.armature)
+        self.armature_signature = armature_signature(s.armature)
         try:
-            self.source = source or DeformSource(obj, s.armature, _effective_bones(obj),
-                                                 s.max_influences, depsgraph, fast_read,
-                                                 smooth_pruning=s.smooth_pruning)
-        except BindError as e:
+            self.skin = skin or MeshSkin(obj, s.armature, _effective_bones(obj),
+                                         s.max_influences, depsgraph, fast_read,
+                                         smooth_pruning=s.smooth_pruning)
+        except UserError as e:
             self.failure = str(e)
             return
-        self.out = np.empty((self.source.num_vertices, 3), dtype=np.float32)
+        self.out = np.empty((self.skin.num_vertices, 3), dtype=np.float32)
 
     def close(self):
-        if self.source is not None:
-            self.source.close()
-            self.source = None
+        if self.skin is not None:
+            self.skin.close()
+            self.skin = None
 
 
-suspended = False  # True while a bake drives the frames itself
 _caches = {}    # object name -> _Cache
 _messages = {}  # object name -> last error text (absent when fine)
 _rested = {}    # object name -> what _to_rest last showed, while an error lasts
@@ -99,27 +101,30 @@ def status(obj):
 
 def clear():
     """Forgets every cache (after load, undo, unregister)."""
-    for cache in _caches.values():
-        cache.close()
-    _caches.clear()
-    _messages.clear()
-    _rested.clear()
+    for name in set(_caches) | set(_messages) | set(_rested):
+        _forget_name(name)
 
 
-def adopt(obj, source):
-    """Makes a just-bound obj's live cache from the DeformSource its bind built,
+def adopt(obj, skin):
+    """Makes a just-bound obj's live cache from the MeshSkin its bind built,
     so binding reads the weights once, then deforms it."""
     forget(obj)
-    _caches[obj.name] = _Cache(obj, None, source)  # no evaluation here: handlers would race it
+    _caches[obj.name] = _Cache(obj, None, skin)  # no evaluation here: handlers would race it
     request_update(obj)
 
 
 def forget(obj):
-    cache = _caches.pop(obj.name, None)
+    _forget_name(obj.name)
+
+
+def _forget_name(name):
+    cache = _caches.pop(name, None)
     if cache is not None:
         cache.close()
-    _messages.pop(obj.name, None)
-    _rested.pop(obj.name, None)
+    _messages.pop(name, None)
+    _rested.pop(name, None)
+    for observer in hooks.frame_observers:
+        observer.forget(name)
 
 
 def _armature_missing(obj):
@@ -157,14 +162,14 @@ def _to_rest(obj, cache, depsgraph):
         return  # nothing can be shown differently: Blender drops the writes
     keys = shape_keys.state(obj, depsgraph)
     key = (len(mesh.vertices), None if keys is None else (keys[0].tobytes(), keys[1]))
-    if _rested.get(obj.name) == key and mesh.attributes.get(binding.ATTRIBUTE) is not None:
+    if _rested.get(obj.name) == key and mesh.attributes.get(stack.ATTRIBUTE) is not None:
         return
     positions = rest_positions(mesh)
     if keys is not None:
         shape = ShapeKeyRest(obj)
         if shape.supported:
             positions = shape.rest(keys)
-    binding.write_positions(mesh, positions)
+    stack.write_positions(mesh, positions)
     _rested[obj.name] = key
 
 
@@ -189,7 +194,7 @@ def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False, s
         if not stale and structure and arm is not None and arm.type == 'ARMATURE':
             # A failed binding is retried, and a changed rest pose rebuilds.
             stale = cache.failure is not None or (
-                binding.armature_signature(arm) != cache.armature_signature)
+                armature_signature(arm) != cache.armature_signature)
         if stale:
             forget(obj)  # rebuilt from the current mesh, weights and rest pose
             cache = None
@@ -201,7 +206,7 @@ def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False, s
             _to_rest(obj, cache, depsgraph)
             return
         _deform(obj, cache, depsgraph, scene or bpy.context.scene, structure, solved)
-    except BindError as e:
+    except UserError as e:
         _report(obj, str(e))
         _to_rest(obj, cache, depsgraph)
         if cache is not None:
@@ -222,42 +227,38 @@ def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False, s
 def _deform(obj, cache, depsgraph, scene, structure, solved=None):
     s = obj.skinkit
     mesh = obj.data
-    if binding.topology_counts(mesh) != cache.counts:
-        raise BindError(_topology_changed(obj, cache.counts[0]))
+    if topology_counts(mesh) != cache.counts:
+        raise UserError(_topology_changed(obj, cache.counts[0]))
     if mesh.users > 1:
-        raise BindError("Mesh '%s' is now shared by %d objects; SkinKit deforms single-user "
+        raise UserError("Mesh '%s' is now shared by %d objects; SkinKit deforms single-user "
                         "meshes. Make it single-user (Object > Relations > Make Single User)."
                         % (mesh.name, mesh.users))
-    if binding.deformer_modifier(obj) is None:
-        raise BindError("SkinKit's modifier on '%s' was removed or applied. Unbind to restore "
+    if stack.deformer_modifier(obj) is None:
+        raise UserError("SkinKit's modifier on '%s' was removed or applied. Unbind to restore "
                         "the Armature modifier, or Rebind." % obj.name)
     arm_obj = s.armature
     if arm_obj is None or arm_obj.type != 'ARMATURE' or scene.objects.get(arm_obj.name) != arm_obj:
-        raise BindError(_armature_missing(obj))
-    source = cache.source
+        raise UserError(_armature_missing(obj))
+    skin = cache.skin
     if structure:
-        source.check_bones()
-    inputs = source.frame_inputs(depsgraph, (solved or {}).get(arm_obj.name))
-    pose, to_armature, shape_state = inputs
+        skin.check_bones()
+    inputs = skin.frame_inputs(depsgraph, (solved or {}).get(arm_obj.name))
+    shape_state = inputs.shape_state
     mode = dqs_scale_mode(s)
-    comparing = s.compare and s.compare_object is not None
-    compared = ((s.compare_method, s.compare_heat, s.compare_auto_range, s.compare_range,
-                 s.compare_style, s.compare_side_by_side)
-                if comparing else None)
-    weights = source.corrective_weights
-    state = (s.method, s.blend_group, mode, compared, pose.tobytes(), to_armature.tobytes(),
+    observed = tuple(o.key(obj) for o in hooks.frame_observers)
+    weights = inputs.corrective_weights
+    state = (s.method, s.blend_group, mode, observed, inputs.pose.tobytes(),
+             inputs.object_to_armature.tobytes(),
              None if shape_state is None else (shape_state[0].tobytes(), shape_state[1]),
              s.corrective_revision, None if weights is None else weights.tobytes())
-    attr = mesh.attributes.get(binding.ATTRIBUTE)
+    attr = mesh.attributes.get(stack.ATTRIBUTE)
     if state == cache.last_state and attr is not None:
         return
-    source.prepare(s.method, s.blend_group)
-    source.deform(s.method, inputs, cache.out, dqs_scale=mode)
-    if comparing:
-        if cache.compare_state is None:
-            cache.compare_state = compare.State(obj)
-        compare.update(obj, cache.compare_state, source, inputs, cache.out, mode)
-    binding.write_positions(mesh, cache.out)
+    skin.prepare(s.method, s.blend_group)
+    skin.deform(s.method, inputs, cache.out, dqs_scale=mode)
+    for observer in hooks.frame_observers:
+        observer.deformed(obj, skin, inputs, cache.out, mode)
+    stack.write_positions(mesh, cache.out)
     _rested.pop(obj.name, None)
     cache.last_state = state
     cache.needs_check = False
@@ -273,17 +274,14 @@ def bound_objects(scene):
 def update_scene(scene, depsgraph, structure=True, fast_read=False, solved=None):
     """Deforms every bound object of scene. solved: {armature name: {bone:
     pose matrix}} just written by IK, which the depsgraph has not evaluated."""
-    if suspended:
+    if updates.held():
         return
     seen = set()
     for obj in bound_objects(scene):
         seen.add(obj.name)
         update_object(obj, depsgraph, scene, structure, fast_read, solved)
     for name in [n for n in _caches if n not in seen]:  # renamed, unbound or deleted
-        cache = _caches.pop(name)
-        cache.close()
-        _messages.pop(name, None)
-        _rested.pop(name, None)
+        _forget_name(name)
 
 
 def request_update(obj):
@@ -295,20 +293,14 @@ def request_update(obj):
     update_object(obj, context.evaluated_depsgraph_get(), scene)
 
 
-def request_scene_update(scene):
-    """Re-solves IK and deforms every bound object now (a setting changed)."""
-    from . import handlers
-    handlers.run_now(scene)
-
-
-def live_source(obj):
-    """The DeformSource the live deformer uses for obj, built if needed;
-    raises BindError when obj cannot be deformed now."""
+def live_skin(obj):
+    """The MeshSkin the live deformer uses for obj, built if needed;
+    raises UserError when obj cannot be deformed now."""
     scene = bpy.context.scene
     update_object(obj, bpy.context.evaluated_depsgraph_get(), scene)
     cache = _caches.get(obj.name)
-    if cache is None or cache.source is None:
-        raise BindError(status(obj) or "'%s' is not bound" % obj.name)
+    if cache is None or cache.skin is None:
+        raise UserError(status(obj) or "'%s' is not bound" % obj.name)
     if cache.failure:
-        raise BindError(cache.failure)
-    return cache.source
+        raise UserError(cache.failure)
+    return cache.skin

@@ -7,10 +7,13 @@ Mirror, Remove; and skinkit.add_corrective for scripts."""
 import bpy
 import numpy as np
 
-from ..core import psd
-from . import correctives, runtime
-from .auto_weights import mirror_name, mirror_partners
-from .source import BindError, dqs_scale_mode, rest_positions
+from ....core import psd
+from ....core.mirror import mirror_name, mirror_partners
+from ...data import correctives
+from ...data.mesh import rest_positions
+from ...deformer import live
+from ...deformer.mesh_skin import dqs_scale_mode
+from ...errors import UserError
 
 
 def _bound_mesh(context):
@@ -44,19 +47,19 @@ def add_corrective(obj, target, name, drivers=None):
     s = obj.skinkit
     arm = s.armature
     if arm is None:
-        raise BindError("The armature of '%s' is missing" % obj.name)
+        raise UserError("The armature of '%s' is missing" % obj.name)
     if target.type != 'MESH' or len(target.data.vertices) != len(obj.data.vertices):
-        raise BindError("'%s' must be a mesh with the %d vertices of '%s'"
+        raise UserError("'%s' must be a mesh with the %d vertices of '%s'"
                         % (target.name, len(obj.data.vertices), obj.name))
     drivers = drivers or correctives.posed_bones(arm)
     if not drivers:
-        raise BindError("The rig is at rest: pose the bones the corrective is for first")
+        raise UserError("The rig is at rest: pose the bones the corrective is for first")
     missing = [n for n in drivers if n not in arm.pose.bones]
     if missing:
-        raise BindError("Driver bone '%s' is not in '%s'" % (missing[0], arm.name))
+        raise UserError("Driver bone '%s' is not in '%s'" % (missing[0], arm.name))
     goal = _positions_in(obj, target)
     if not np.isfinite(goal).all():
-        raise BindError("'%s' has non-finite vertex positions" % target.name)
+        raise UserError("'%s' has non-finite vertex positions" % target.name)
     # The entry and a zero delta first, so the weights include it.
     entry = s.correctives.get(name)
     if entry is None:
@@ -77,26 +80,26 @@ def add_corrective(obj, target, name, drivers=None):
     basis = rest_positions(mesh)
     key.data.foreach_set("co", basis.reshape(-1))
     correctives.changed(obj)
-    source = runtime.live_source(obj)
-    inputs = source.frame_inputs(bpy.context.evaluated_depsgraph_get())
-    index = source.correctives.names.index(name)
-    weight = float(source.corrective_weights[index])
+    mesh_skin = live.live_skin(obj)
+    inputs = mesh_skin.frame_inputs(bpy.context.evaluated_depsgraph_get())
+    index = mesh_skin.correctives.names.index(name)
+    weight = float(mesh_skin.corrective_weights[index])
     if weight < 1e-3:
-        raise BindError("Corrective '%s' has no weight at its own pose" % name)
-    base = source.frame_rest(inputs[2], without={name})
-    base = source.rest if base is None else base
+        raise UserError("Corrective '%s' has no weight at its own pose" % name)
+    base = mesh_skin.frame_rest(inputs.shape_state, without={name})
+    base = mesh_skin.rest if base is None else base
     mode = dqs_scale_mode(s)
-    matrices = source.vertex_matrices(s.method, inputs, mode)
+    matrices = mesh_skin.vertex_matrices(s.method, inputs, mode)
     delta = psd.invert(matrices, goal, base)
     # Where the map depends on the vertex itself (DQS Pivot with scaled bones:
     # the translation follows the point), refine: p += A^-1 (goal - f(p)). The
     # linear part A does not depend on the point, so this converges at once.
-    pose, to_armature, _ = inputs
+    pose, to_armature = inputs.pose, inputs.object_to_armature
     from_armature = np.linalg.inv(to_armature)
     linear = matrices[:, :, :3].astype(np.float64)
-    diag = float(np.linalg.norm(source.rest.max(0) - source.rest.min(0))) or 1.0
+    diag = float(np.linalg.norm(mesh_skin.rest.max(0) - mesh_skin.rest.min(0))) or 1.0
     for _ in range(8):
-        moved = source.skin.deform(s.method, pose, to_armature, from_armature,
+        moved = mesh_skin.skin.deform(s.method, pose, to_armature, from_armature,
                                    rest_positions=(base + delta).astype(np.float32),
                                    dqs_scale=mode)
         residual = goal - moved
@@ -106,7 +109,7 @@ def add_corrective(obj, target, name, drivers=None):
     delta = delta / weight
     key.data.foreach_set("co", (basis + delta).reshape(-1))
     correctives.changed(obj)
-    runtime.request_update(obj)
+    live.request_update(obj)
     return entry
 
 
@@ -146,7 +149,7 @@ class SKINKIT_OT_add_corrective(bpy.types.Operator):
         name = self.name or _unique_name(obj, "Corrective")
         try:
             add_corrective(obj, target, name, drivers)
-        except BindError as e:
+        except UserError as e:
             self.report({'ERROR'}, str(e))
             return {'CANCELLED'}
         self.report({'INFO'}, "Corrective '%s' made for this pose" % name)
@@ -201,7 +204,7 @@ class SKINKIT_OT_corrective_apply(bpy.types.Operator):
                    if editing and editing in obj.skinkit.correctives else None)
         try:
             add_corrective(obj, copy, name, drivers)
-        except BindError as e:
+        except UserError as e:
             self.report({'ERROR'}, str(e))
             return {'CANCELLED'}
         mesh = copy.data
@@ -277,7 +280,7 @@ class SKINKIT_OT_corrective_remove(bpy.types.Operator):
         s.correctives.remove(s.corrective_active)
         s.corrective_active = max(0, s.corrective_active - 1)
         correctives.changed(obj)
-        runtime.request_update(obj)
+        live.request_update(obj)
         return {'FINISHED'}
 
 
@@ -328,12 +331,59 @@ class SKINKIT_OT_corrective_mirror(bpy.types.Operator):
         k.data.foreach_set("co", (basis + mirrored).reshape(-1))
         correctives.changed(obj)
         s.corrective_active = len(s.correctives) - 1
-        runtime.request_update(obj)
+        live.request_update(obj)
         self.report({'INFO'}, "Mirrored '%s' to '%s'" % (entry.name, name))
         return {'FINISHED'}
 
 
-CLASSES = (SKINKIT_OT_add_corrective, SKINKIT_OT_corrective_sculpt, SKINKIT_OT_corrective_apply,
-           SKINKIT_OT_corrective_edit, SKINKIT_OT_corrective_remove, SKINKIT_OT_corrective_mirror)
+class SKINKIT_UL_correctives(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname):
+        row = layout.row(align=True)
+        row.prop(item, "name", text="", emboss=False)
+        row.prop(item, "mute", text="", icon='HIDE_ON' if item.mute else 'HIDE_OFF', emboss=False)
+
+
+class SKINKIT_PT_correctives(bpy.types.Panel):
+    bl_label = "Correctives"
+    bl_idname = "SKINKIT_PT_correctives"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "modifier"
+    bl_parent_id = "SKINKIT_PT_skinning"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH' and obj.skinkit.bound
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.object
+        s = obj.skinkit
+        row = layout.row()
+        row.template_list("SKINKIT_UL_correctives", "", s, "correctives", s, "corrective_active",
+                          rows=3)
+        col = row.column(align=True)
+        col.operator("skinkit.corrective_remove", icon='REMOVE', text="")
+        col.operator("skinkit.corrective_mirror", icon='MOD_MIRROR', text="")
+        row = layout.row(align=True)
+        if s.corrective_sculpt is None:
+            row.operator("skinkit.corrective_sculpt", icon='SCULPTMODE_HLT', text="Sculpt for Pose")
+            row.operator("skinkit.corrective_edit", icon='GREASEPENCIL', text="Edit")
+        else:
+            row.operator("skinkit.corrective_apply", icon='CHECKMARK')
+        if 0 <= s.corrective_active < len(s.correctives):
+            c = s.correctives[s.corrective_active]
+            col = layout.column()
+            col.prop(c, "kernel")
+            col.prop(c, "radius")
+            col.prop(c, "reader")
+            col.label(text="Drivers: " + ", ".join(d.name for d in c.drivers))
+
+
+CLASSES = (SKINKIT_UL_correctives, SKINKIT_PT_correctives, SKINKIT_OT_add_corrective,
+           SKINKIT_OT_corrective_sculpt, SKINKIT_OT_corrective_apply, SKINKIT_OT_corrective_edit,
+           SKINKIT_OT_corrective_remove, SKINKIT_OT_corrective_mirror)
 
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

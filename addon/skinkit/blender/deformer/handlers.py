@@ -9,10 +9,13 @@
   not rebuilt from the file) and deform the bound objects once.
 """
 
+import traceback
+
 import bpy
 from bpy.app.handlers import persistent
 
-from . import ik, runtime
+from ..data import updates
+from . import hooks, live
 
 _busy = False
 
@@ -23,16 +26,16 @@ def _run(scene, depsgraph, structure, fast_read=False):
         return  # never re-enter (an update triggered by our own update)
     _busy = True
     try:
-        # IK first: it poses the bones that the skinning then reads. The
-        # depsgraph cannot evaluate the new pose from inside its own handler,
-        # so the solved pose matrices are handed to the skinning directly.
+        # Pose solvers (IK) first: they pose the bones that the skinning then
+        # reads. The depsgraph cannot evaluate the new pose from inside its own
+        # handler, so the solved pose matrices are handed to the skinning.
         solved = {}
-        try:
-            solved = ik.update_scene(scene)
-        except Exception:  # a handler must never raise into Blender
-            import traceback
-            traceback.print_exc()
-        runtime.update_scene(scene, depsgraph, structure, fast_read, solved)
+        for solve in hooks.pose_solvers:
+            try:
+                solved.update(solve(scene))
+            except Exception:  # a handler must never raise into Blender
+                traceback.print_exc()
+        live.update_scene(scene, depsgraph, structure, fast_read, solved)
         if solved and not bpy.app.background and not bpy.app.timers.is_registered(_reskin):
             # Blender evaluates the written pose after this handler (with the
             # constraints the Python-composed pose leaves out) without calling
@@ -50,6 +53,8 @@ def _reskin():
 
 
 def run_now(scene):
+    """Solves the poses and deforms every bound object of scene now (a
+    setting changed)."""
     _run(scene, bpy.context.evaluated_depsgraph_get(), structure=False)
 
 
@@ -67,7 +72,9 @@ def on_depsgraph_update(scene, depsgraph=None):
 
 
 def _rebuild_all(fast_read):
-    runtime.clear()
+    for reset in hooks.resets:
+        reset()
+    live.clear()
     scene = bpy.context.scene
     if scene is not None:
         _run(scene, bpy.context.evaluated_depsgraph_get(), structure=True, fast_read=fast_read)
@@ -75,14 +82,13 @@ def _rebuild_all(fast_read):
 
 @persistent
 def on_load(*_args):
-    runtime.suspended = False  # a bake interrupted by the load never resumes
-    ik.forget_all()
+    updates.release_all()  # a bake interrupted by the load never resumes
     _rebuild_all(fast_read=True)  # outside any evaluation: the fast weight reader is safe
 
 
 @persistent
 def on_undo(*_args):
-    ik.forget_all()  # undo may have restored other poses: they are the FK now
+    # Undo may have restored other poses: what features derived is forgotten.
     _rebuild_all(fast_read=False)  # adds no data while the undo system restores it
 
 
@@ -105,4 +111,4 @@ def unregister():
     for handlers, fn in _HANDLERS:
         while fn in handlers:
             handlers.remove(fn)
-    runtime.clear()
+    live.clear()

@@ -14,7 +14,7 @@ are zero), so each is exact at its own pose and zero at the others'.
 
 import numpy as np
 
-from ..core import psd
+from ...core import psd
 
 KEY_PREFIX = "SkinKit: "
 

@@ -5,23 +5,35 @@ matrices are gathered, and the native skin deforms with each method asked for.
 """
 
 import contextlib
+import os
+import queue
+import re
+import sys
+import threading
+import time
 
 import bpy
 import numpy as np
 
-from . import binding
-from .source import BindError, DeformSource, dqs_scale_mode
+from ....core import point_cache
+from ....core.subdivision import Subdivider
+from ... import compat
+from ...data.mesh import object_to_armature, rest_positions
+from ...data.updates import live_updates_held
+from ...deformer import binding
+from ...deformer.mesh_skin import FrameInputs, MeshSkin, dqs_scale_mode
+from ...errors import UserError
 
 
 def bake_source(obj, depsgraph=None):
-    """The DeformSource to bake obj: from its binding if bound, otherwise from
+    """The MeshSkin to bake obj: from its binding if bound, otherwise from
     its Armature modifier as skinkit.bind would take it, changing nothing."""
     s = obj.skinkit
     if not s.bound:
-        return binding.plan(obj).source
+        return binding.plan(obj).skin
     if s.armature is None:
-        raise BindError("The armature of '%s' is missing" % obj.name)
-    return DeformSource(obj, s.armature, [b.name for b in s.bones], s.max_influences,
+        raise UserError("The armature of '%s' is missing" % obj.name)
+    return MeshSkin(obj, s.armature, [b.name for b in s.bones], s.max_influences,
                         depsgraph or bpy.context.evaluated_depsgraph_get(), fast_read=True,
                         smooth_pruning=s.smooth_pruning)
 
@@ -32,18 +44,15 @@ def modifiers_muted(objects):
     so that frame_set evaluates transforms and armatures but no deformation;
     restores everything afterwards. (Hiding the objects instead would leave
     their matrix_world stale when a parent moves.)"""
-    from . import runtime
     saved = [(m, m.show_viewport) for o in objects for m in o.modifiers]
-    suspended = runtime.suspended
-    try:
-        runtime.suspended = True
-        for m, _ in saved:
-            m.show_viewport = False
-        yield
-    finally:
-        for m, shown in saved:
-            m.show_viewport = shown
-        runtime.suspended = suspended
+    with live_updates_held():
+        try:
+            for m, _ in saved:
+                m.show_viewport = False
+            yield
+        finally:
+            for m, shown in saved:
+                m.show_viewport = shown
 
 
 def deform_frames(sources, frames, methods):
@@ -71,10 +80,9 @@ def deform_frames(sources, frames, methods):
 def export_alembic(objects, filepath, frame_start, frame_end):
     """Exports objects over the frame range through Blender's Alembic exporter,
     which evaluates each frame with SkinKit's live deformer in the stack.
-    Raises BindError when this Blender has no Alembic support."""
-    from . import compat
+    Raises UserError when this Blender has no Alembic support."""
     if not compat.has_alembic():
-        raise BindError("This Blender (%s) is built without Alembic; bake to PC2 instead"
+        raise UserError("This Blender (%s) is built without Alembic; bake to PC2 instead"
                         % bpy.app.version_string)
     view_layer = bpy.context.view_layer
     saved_active = view_layer.objects.active
@@ -91,7 +99,7 @@ def export_alembic(objects, filepath, frame_start, frame_end):
             o.select_set(o in saved_selection)
         view_layer.objects.active = saved_active
     if result != {'FINISHED'}:
-        raise BindError("Alembic export to '%s' failed" % filepath)
+        raise UserError("Alembic export to '%s' failed" % filepath)
 
 
 class Progress:
@@ -99,8 +107,6 @@ class Progress:
     terminal line with frames/s and ETA in background mode."""
 
     def __init__(self, total, label="SkinKit bake"):
-        import sys
-        import time
         self.total, self.label = total, label
         self.start = time.perf_counter()
         self._last = 0.0
@@ -136,8 +142,6 @@ class Progress:
 
 def subdivider(obj, levels, boundary="ALL"):
     """The OpenSubdiv refiner of obj's cage (its faces and edge creases)."""
-    from ..core.subdivision import Subdivider
-    from . import compat
     mesh = obj.data
     sizes = np.empty(len(mesh.polygons), dtype=np.int32)
     mesh.polygons.foreach_get("loop_total", sizes)
@@ -147,7 +151,7 @@ def subdivider(obj, levels, boundary="ALL"):
     try:
         return Subdivider(len(mesh.vertices), sizes, indices, levels, edges, weights, boundary)
     except (ValueError, RuntimeError) as e:
-        raise BindError("Cannot subdivide '%s': %s" % (obj.name, e)) from None
+        raise UserError("Cannot subdivide '%s': %s" % (obj.name, e)) from None
 
 
 class _Refining:
@@ -167,7 +171,6 @@ class _Refining:
 def subdivided_object(obj, sub, cache_path, fmt, frame_start):
     """A new object with the refined topology (at the refined rest shape)
     playing cache_path through a Mesh Cache modifier."""
-    from .source import rest_positions
     co = sub.apply(rest_positions(obj.data))
     quads = sub.faces()
     mesh = bpy.data.meshes.new(obj.name + " (Subdivided)")
@@ -198,13 +201,11 @@ class BakeJob:
 
     def __init__(self, objects, frames, fmt, path_for, method=None, fps=None,
                  subdivision_levels=0):
-        import os
-        from ..core import point_cache
         if not objects:
-            raise BindError("Nothing to bake: select bound meshes (or meshes with an Armature "
+            raise UserError("Nothing to bake: select bound meshes (or meshes with an Armature "
                             "modifier)")
         if not frames:
-            raise BindError("The frame range is empty")
+            raise UserError("The frame range is empty")
         fps = fps or bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
         self.frames = list(frames)
         self.sources, self.writers, self.paths = [], {}, {}
@@ -285,7 +286,6 @@ class BakeJob:
 
     def finish(self):
         """Closes and renames the caches; returns {object name: path}."""
-        import os
         self._unmute()
         try:
             for w in self.writers.values():
@@ -301,7 +301,6 @@ class BakeJob:
 
     def cancel(self):
         """Stops and removes the partial files."""
-        import os
         self._unmute()
         for w in self.writers.values():
             try:
@@ -327,7 +326,6 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
     object's own. subdivision_levels > 0: the skinned cage is refined with
     OpenSubdiv (Catmull-Clark) before writing. Returns ({object name: path},
     seconds)."""
-    import time
     job = BakeJob(objects, frames, fmt, path_for, method, fps, subdivision_levels)
     report = Progress(len(job.frames)) if progress else None
     start = time.perf_counter()
@@ -341,7 +339,6 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
 
 
 def _fcurves(id_block):
-    from . import compat
     return compat.action_fcurves(id_block)
 
 
@@ -351,7 +348,6 @@ def direct_poses(src, frames):
     scene; None when anything else could move the pose or the mesh
     (constraints, drivers, NLA, object animation, IK chains, B-Bones, shape
     keys, correctives, non-default inheritance or axis-angle rotations)."""
-    import re
     arm, obj = src.armature, src.obj
     if src.slots.has_bbones or src.shape is not None or len(obj.skinkit.correctives):
         return None
@@ -405,7 +401,6 @@ def direct_poses(src, frames):
             offset = np.linalg.inv(np.array(pb.parent.bone.matrix_local)) @ rest
             poses[pb.name] = poses[pb.parent.name] @ offset @ basis
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    from .source import object_to_armature
     to_armature = object_to_armature(obj.evaluated_get(depsgraph), arm.evaluated_get(depsgraph))
     slot_pose = np.stack([poses[name] for name in src.bone_names], axis=1)
     return slot_pose, to_armature
@@ -444,8 +439,6 @@ def _euler_matrices(e, order):
 def _direct(sources, frames, own, writers, report, poses):
     """Deforms every frame from precomputed poses (no scene evaluation at
     all) into one of two buffers while a writer thread writes the other."""
-    import queue
-    import threading
     buffers = [{src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
                 for src in sources} for _ in range(2)]
     for src in sources:
@@ -478,8 +471,8 @@ def _direct(sources, frames, own, writers, report, poses):
                 break
             for src, (pose, to_armature) in zip(sources, poses):
                 name = src.obj.name
-                src.deform(own[name], (pose[i], to_armature, None), buffers[k][name],
-                           dqs_scale=dqs_scale_mode(src.obj.skinkit))
+                src.deform(own[name], FrameInputs(pose[i], to_armature, None, None, None),
+                           buffers[k][name], dqs_scale=dqs_scale_mode(src.obj.skinkit))
             work.put(k)
             if report is not None:
                 report(i + 1)
@@ -495,8 +488,6 @@ def _pipelined(sources, frames, own, writers, report):
     on this thread, while a worker thread deforms the previous frames
     natively and writes them (the native deform and file writes release the
     GIL, so the two overlap)."""
-    import queue
-    import threading
     work = queue.Queue(maxsize=8)
     failure = []
 
@@ -532,14 +523,16 @@ def _pipelined(sources, frames, own, writers, report):
                 depsgraph = bpy.context.evaluated_depsgraph_get()
                 item = []
                 for src in sources:
-                    pose, to_armature, shape = src.frame_inputs(depsgraph)
+                    inputs = src.frame_inputs(depsgraph)
                     # The worker needs this frame's inputs after the next frame_set.
-                    weights = src.corrective_weights
+                    shape = inputs.shape_state
                     if shape is not None:
                         shape = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in shape)
                     name = src.obj.name
-                    item.append((name, modes[name], _FrameInputs(
-                        pose.copy(), to_armature.copy(), shape, weights, src.correctives)))
+                    item.append((name, modes[name], inputs._replace(
+                        pose=inputs.pose.copy(),
+                        object_to_armature=inputs.object_to_armature.copy(),
+                        shape_state=shape)))
                 work.put(item)
                 if report is not None:
                     report(i + 1)
@@ -548,17 +541,6 @@ def _pipelined(sources, frames, own, writers, report):
         worker.join()
     if failure:
         raise failure[0]
-
-
-class _FrameInputs(tuple):
-    """(pose, to_armature, shape state) plus the frame's correctives and
-    their weights (the pair that goes together, for a worker thread)."""
-
-    def __new__(cls, pose, to_armature, shape, weights, correctives=None):
-        self = super().__new__(cls, (pose, to_armature, shape))
-        self.weights = weights
-        self.correctives = correctives
-        return self
 
 
 def _own_method(obj):

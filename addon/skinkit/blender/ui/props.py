@@ -5,6 +5,10 @@ import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
                        FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
 
+from ..deformer import handlers, live
+from ..features.compare import compare
+from ..features.ik import chains
+
 METHOD_ITEMS = [
     ('LBS', "Linear Blend", "Linear blend skinning, as the Armature modifier without "
             "Preserve Volume"),
@@ -27,33 +31,29 @@ DQS_SCALE_ITEMS = [
 
 
 def _method_changed(self, context):
-    from . import runtime
-    runtime.request_update(self.id_data)
+    live.request_update(self.id_data)
 
 
 def _armature_changed(self, context):
     # Written by bind and unbind; a script setting it by hand gets the same
     # checks at the next update as a reopened file would.
-    from . import runtime
     if self.bound:
-        runtime.forget(self.id_data)
-        runtime.request_update(self.id_data)
+        live.forget(self.id_data)
+        live.request_update(self.id_data)
 
 
 def _compare_toggled(self, context):
-    from . import compare, runtime
     obj = self.id_data
     if self.compare and self.bound:
         compare.enable(obj)
     else:
         compare.disable(obj)
-    runtime.request_update(obj)
+    live.request_update(obj)
 
 
 def _compare_style_changed(self, context):
-    from . import compare, runtime
     compare.style_changed(self.id_data)
-    runtime.request_update(self.id_data)
+    live.request_update(self.id_data)
 
 
 COMPARE_STYLE_ITEMS = [
@@ -76,14 +76,12 @@ def _is_armature(self, obj):
 
 
 def _ik_changed(self, context):
-    from . import runtime
     if context is not None and getattr(context, "scene", None) is not None:
-        runtime.request_scene_update(context.scene)
+        handlers.run_now(context.scene)
 
 
 def _ik_toggled(self, context):
-    from . import ik
-    ik.forget_fk(self.id_data)  # the pose now is the FK pose to start from
+    chains.forget_fk(self.id_data)  # the pose now is the FK pose to start from
     _ik_changed(self, context)
 
 

@@ -24,9 +24,10 @@ last saved pose).
 import bpy
 import numpy as np
 
-from . import binding, compat
-from ..core import measure
-from .source import rest_positions, triangles
+from ... import compat
+from ....core import measure
+from ...data import stack
+from ...data.mesh import rest_positions, triangles
 
 HEAT_ATTRIBUTE = "skinkit_heat"
 MATERIAL = "SkinKit Compare"
@@ -68,7 +69,7 @@ def enable(obj):
         return
     mesh = obj.data.copy()
     mesh.name = companion_name(obj)
-    for name in (binding.ATTRIBUTE, HEAT_ATTRIBUTE):
+    for name in (stack.ATTRIBUTE, HEAT_ATTRIBUTE):
         compat.remove_attribute(mesh, name)
     other = bpy.data.objects.new(companion_name(obj), mesh)
     for collection in obj.users_collection:
@@ -82,8 +83,8 @@ def enable(obj):
     other.hide_select = True
     other.hide_render = True
     mod = other.modifiers.new(MODIFIER, 'NODES')
-    mod.node_group = binding.deformer_node_group()
-    binding.write_positions(mesh, rest_positions(obj.data))
+    mod.node_group = stack.deformer_node_group()
+    stack.write_positions(mesh, rest_positions(obj.data))
     obj.skinkit.compare_object = other
     heat = _heat_attribute(obj.data)
     compat.set_active_color(obj.data, heat)
@@ -148,7 +149,8 @@ def style_changed(obj):
 # --- per frame ----------------------------------------------------------------
 
 class State:
-    """Per-object buffers of the live comparison (kept by the runtime cache)."""
+    """Per-object buffers of the live comparison (made on the first compared
+    frame, forgotten with the live deformer's cache)."""
 
     def __init__(self, obj):
         mesh = obj.data
@@ -202,17 +204,17 @@ def heat_colors(values, scale, diverging, out):
     return out
 
 
-def update(obj, state, source, inputs, positions, mode):
+def update(obj, state, skin, inputs, positions, mode):
     """Deforms with the comparison method, writes the companion and the heat
     map, and computes the figures. positions: this frame's (V,3) result of
     the current method."""
     s = obj.skinkit
     other = companion(obj)
     method_b = s.compare_method
-    source.prepare(method_b, s.blend_group)
-    source.deform(method_b, inputs, state.out, dqs_scale=mode)
+    skin.prepare(method_b, s.blend_group)
+    skin.deform(method_b, inputs, state.out, dqs_scale=mode)
     if other is not None and len(other.data.vertices) == len(state.out):
-        binding.write_positions(other.data, state.out)
+        stack.write_positions(other.data, state.out)
     _overlay(obj, state)
     a = positions.astype(np.float64)
     b = state.out.astype(np.float64)
@@ -277,8 +279,8 @@ def _overlay(obj, state):
         _overlays.pop(obj.name, None)
         return
     try:
-        import gpu
-        from gpu_extras.batch import batch_for_shader
+        import gpu  # not at the top: background Blender has no GPU module
+        from gpu_extras.batch import batch_for_shader  # (nor this)
     except ImportError:  # pragma: no cover (a build without the GPU module)
         return
     shader = compat.uniform_color_shader(gpu)
@@ -294,7 +296,7 @@ def _overlay(obj, state):
 
 
 def _draw():
-    import gpu
+    import gpu  # not at the top: background Blender has no GPU module
     for name, (batch, shader, style) in list(_overlays.items()):
         obj = bpy.data.objects.get(name)
         if obj is None or obj.type != 'MESH' or not obj.skinkit.compare or \
@@ -320,6 +322,46 @@ def _draw():
         gpu.state.blend_set('NONE')
 
 
+# --- the live deformer's hooks ------------------------------------------------------
+
+_states = {}  # object name -> State
+
+
+def _comparing(obj):
+    s = obj.skinkit
+    return s.compare and s.compare_object is not None
+
+
+class FrameObserver:
+    """Deforms the second method after each frame the live deformer deforms."""
+
+    @staticmethod
+    def key(obj):
+        s = obj.skinkit
+        return ((s.compare_method, s.compare_heat, s.compare_auto_range, s.compare_range,
+                 s.compare_style, s.compare_side_by_side) if _comparing(obj) else None)
+
+    @staticmethod
+    def deformed(obj, skin, inputs, positions, dqs_scale):
+        if not _comparing(obj):
+            return
+        state = _states.get(obj.name)
+        if state is None:
+            state = _states[obj.name] = State(obj)
+        update(obj, state, skin, inputs, positions, dqs_scale)
+
+    @staticmethod
+    def forget(name):
+        _states.pop(name, None)
+
+
+def unbinding(obj):
+    """Removes everything Compare made for obj, before its binding goes."""
+    disable(obj)
+    if obj.skinkit.compare:
+        obj.skinkit.compare = False
+
+
 def register():
     global _handler
     if _handler is None and not bpy.app.background:
@@ -332,3 +374,4 @@ def unregister():
         bpy.types.SpaceView3D.draw_handler_remove(_handler, 'WINDOW')
         _handler = None
     _overlays.clear()
+    _states.clear()

@@ -18,7 +18,8 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from ..core import ik as core_ik
+from ....core import ik as core_ik
+from ... import compat
 
 _fk = {}       # (armature name, bone name) -> the FK matrix_basis under the IK
 _written = {}  # (armature name, bone name) -> the matrix_basis IK last wrote
@@ -321,7 +322,6 @@ def bake(arm, chain, frame_start, frame_end, tolerance, progress=None):
 
 
 def _bone_fcurves(arm, bone_names):
-    from . import compat
     prefixes = tuple('pose.bones["%s"].' % n for n in bone_names)
     return [fc for fc in (compat.action_fcurves(arm) or []) if fc.data_path.startswith(prefixes)]
 
