@@ -166,17 +166,18 @@ def mesh_objects_with_armature():
 
 def armature_modifier_now(obj):
     """Blender's own result for the current state of a bound obj: SkinKit's
-    modifier off and the Armature modifier on (Preserve Volume for DQS) for
-    one evaluation, then back."""
+    modifier off and the Armature modifier deforming (Vertex Groups on,
+    Preserve Volume for DQS) for one evaluation, then back."""
     s = obj.skinkit
     deformer = obj.modifiers[s.deformer_modifier]
     arm_mod = obj.modifiers[s.armature_modifier]
-    saved = arm_mod.use_deform_preserve_volume
-    deformer.show_viewport, arm_mod.show_viewport = False, True
+    saved = (arm_mod.use_deform_preserve_volume, arm_mod.use_vertex_groups, arm_mod.show_viewport)
+    deformer.show_viewport = False
+    arm_mod.show_viewport = arm_mod.use_vertex_groups = True
     arm_mod.use_deform_preserve_volume = s.method == 'DQS'
     truth = evaluated_positions(obj)
-    deformer.show_viewport, arm_mod.show_viewport = True, False
-    arm_mod.use_deform_preserve_volume = saved
+    deformer.show_viewport = True
+    arm_mod.use_deform_preserve_volume, arm_mod.use_vertex_groups, arm_mod.show_viewport = saved
     return truth
 
 

@@ -10,16 +10,50 @@ import numpy as np
 VERSION = bpy.app.version
 
 
-def new_geometry_group(name):
-    """A Geometry Nodes group with one Geometry input and one Geometry output."""
+def new_geometry_group(name, object_inputs=()):
+    """A Geometry Nodes group with one Geometry input (then one Object input
+    per name in object_inputs) and one Geometry output."""
     group = bpy.data.node_groups.new(name, 'GeometryNodeTree')
     if hasattr(group, "interface"):  # 4.0+
         group.interface.new_socket("Geometry", in_out='INPUT', socket_type='NodeSocketGeometry')
+        for socket in object_inputs:
+            group.interface.new_socket(socket, in_out='INPUT', socket_type='NodeSocketObject')
         group.interface.new_socket("Geometry", in_out='OUTPUT', socket_type='NodeSocketGeometry')
     else:  # 3.x
         group.inputs.new('NodeSocketGeometry', "Geometry")
+        for socket in object_inputs:
+            group.inputs.new('NodeSocketObject', socket)
         group.outputs.new('NodeSocketGeometry', "Geometry")
     return group
+
+
+def group_input_identifier(group, name):
+    """The identifier under which a modifier stores its value for the group
+    input `name` (modifier[identifier] = value), or None."""
+    if hasattr(group, "interface"):  # 4.0+
+        for item in group.interface.items_tree:
+            if getattr(item, "in_out", None) == 'INPUT' and item.name == name:
+                return item.identifier
+        return None
+    socket = group.inputs.get(name)
+    return socket.identifier if socket is not None else None
+
+
+def socket_of_type(sockets, name, socket_type):
+    """The socket called name of socket_type among a node's inputs or
+    outputs: 3.x keeps one socket per data type (all but one disabled), 4.x
+    one socket that changes type."""
+    candidates = [s for s in sockets if s.name == name]
+    for socket in candidates:
+        if socket.type == socket_type and socket.enabled:
+            return socket
+    for socket in candidates:
+        if socket.type == socket_type:
+            return socket
+    for socket in candidates:
+        if socket.enabled:
+            return socket
+    raise RuntimeError("node has no %s socket '%s'" % (socket_type, name))
 
 
 def named_attribute_output(node, data_type):

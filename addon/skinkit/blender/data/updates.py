@@ -28,3 +28,18 @@ def live_updates_held():
 def release_all():
     global _holds
     _holds = 0
+
+
+# Meshes of the user's that SkinKit itself wrote since Blender last reported
+# updates (Compare's heat map): their next update is not an edit.
+_written = set()
+
+
+def written_by_skinkit(mesh):
+    _written.add(mesh.name_full)
+
+
+def take_written():
+    names = set(_written)
+    _written.clear()
+    return names

@@ -13,12 +13,14 @@ with one result:
 
 import collections
 import contextlib
+import hashlib
 
 import bpy
 import numpy as np
 
 from .. import compat
 from ..errors import UserError
+from .mesh import rest_positions, topology_signature
 from .updates import live_updates_held
 
 _CHUNK_FLOATS = 32 * 1024 * 1024  # bound on groups x vertices stored per evaluation (128 MB)
@@ -184,3 +186,25 @@ def dense_weights(obj, names):
         rows = slot == i
         out[name][vertex[rows]] = weight[rows]
     return out
+
+
+def fingerprint(obj):
+    """Hash of everything a binding reads from obj's mesh: rest positions,
+    topology, every vertex group's weights (by the loop: safe inside
+    handlers), shape keys. Equal fingerprints mean the same binding."""
+    mesh = obj.data
+    h = hashlib.blake2b(digest_size=16)
+    h.update(rest_positions(mesh).tobytes())
+    h.update(topology_signature(mesh).encode())
+    names = [g.name for g in obj.vertex_groups]
+    h.update(repr(names).encode())
+    for array in _by_loop(obj, names):
+        h.update(array.tobytes())
+    keys = mesh.shape_keys
+    if keys is not None:
+        co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+        for block in keys.key_blocks:
+            block.data.foreach_get("co", co)
+            h.update(block.name.encode())
+            h.update(co.tobytes())
+    return h.hexdigest()

@@ -12,7 +12,7 @@ import bpy
 
 from .. import compat
 from ..data import stack
-from ..data.mesh import topology_signature
+from ..data.geometry import geometry, prestack_signature
 from ..data.rig import deform_bone_names
 from ..errors import UserError
 from . import hooks
@@ -50,15 +50,16 @@ class Plan(collections.namedtuple("Plan", "modifier bone_names skin")):
 
 def plan(obj, rebinding=False):
     """Checks that obj can be bound and returns a Plan. Raises UserError with
-    what to fix; changes nothing."""
+    what to fix; changes nothing (but for evaluating the modifiers before
+    the Armature modifier, and putting them back)."""
     if obj is None or obj.type != 'MESH':
         raise UserError("Select a mesh object to bind")
     s = obj.skinkit
     if s.bound and not rebinding:
         raise UserError("'%s' is already bound; Unbind or Rebind it" % obj.name)
-    if obj.library is not None or obj.data.library is not None:
-        raise UserError("'%s' is linked from a library file; bind it in its own file (linked "
-                        "data cannot keep a binding)" % obj.name)
+    if obj.library is not None:
+        raise UserError("'%s' is linked from a library file; bind it in its own file, or make "
+                        "a library override of it here (Object > Library Override)" % obj.name)
     if getattr(obj, "override_library", None) is not None:
         raise UserError("'%s' is a library override, which SkinKit does not support yet; bind "
                         "it in its own file" % obj.name)
@@ -67,36 +68,33 @@ def plan(obj, rebinding=False):
     mesh = obj.data
     if len(mesh.vertices) == 0:
         raise UserError("'%s' has no vertices to bind" % obj.name)
-    if mesh.users > 1:
-        raise UserError("Mesh '%s' is shared by %d users; make it single-user first "
-                        "(Object > Relations > Make Single User)" % (mesh.name, mesh.users))
     mod = stack.bound_armature_modifier(obj) if rebinding else None
     if mod is None or mod.object is None:
         mod = stack.armature_modifier(obj)
     if mod is None:
         raise UserError("'%s' has no Armature modifier with an armature; add one first"
                         % obj.name)
-    others = [m.name for m in obj.modifiers if m.type == 'ARMATURE' and m != mod
-              and (m.show_viewport or m.show_render)]
+    if mod.object.type != 'ARMATURE':
+        raise UserError("Armature modifier '%s' points at '%s', which is not an armature"
+                        % (mod.name, mod.object.name))
+    others = [m.name for m in stack.armature_modifiers(obj) if m != mod
+              and not (rebinding and m.object == mod.object and not m.use_vertex_groups
+                       and not m.use_bone_envelopes)]
     if others:
-        raise UserError("'%s' has more than one Armature modifier on ('%s' and '%s'); SkinKit "
-                        "takes over one, so turn the others off or remove them"
-                        % (obj.name, mod.name, others[0]))
-    if mod.use_bone_envelopes:
+        raise UserError("'%s' has more than one Armature modifier that deforms it ('%s' and "
+                        "'%s'); SkinKit follows one armature per mesh: turn the others off or "
+                        "remove them" % (obj.name, mod.name, others[0]))
+    vertex_groups = mod.use_vertex_groups or (rebinding and s.saved_vertex_groups)
+    envelopes = mod.use_bone_envelopes if not rebinding else s.saved_envelopes
+    if envelopes:
         raise UserError("Armature modifier '%s' uses Bone Envelopes, which SkinKit does not "
                         "support; turn them off" % mod.name)
-    if not mod.use_vertex_groups:
+    if not vertex_groups:
         raise UserError("Armature modifier '%s' has Vertex Groups off; SkinKit binds with "
                         "vertex groups" % mod.name)
     if mod.vertex_group:
         raise UserError("Armature modifier '%s' uses a vertex group mask ('%s'), which SkinKit "
                         "does not support yet; clear it" % (mod.name, mod.vertex_group))
-    before = [m.name for m in obj.modifiers[:obj.modifiers.find(mod.name)]
-              if m.show_viewport or m.show_render]
-    if before:
-        raise UserError("Modifier '%s' comes before Armature modifier '%s'; SkinKit skins the "
-                        "mesh's own vertices, so move the Armature modifier first"
-                        % (before[0], mod.name))
     if mod.use_multi_modifier:
         raise UserError("Armature modifier '%s' has Multi Modifier on, which SkinKit does not "
                         "support" % mod.name)
@@ -106,94 +104,110 @@ def plan(obj, rebinding=False):
                         % (obj.name, mod.object.name))
     # Reads and checks weights, bones and matrices before anything changes.
     skin = MeshSkin(obj, mod.object, names, s.max_influences,
-                          bpy.context.evaluated_depsgraph_get(), fast_read=True,
-                          smooth_pruning=s.smooth_pruning)
+                    bpy.context.evaluated_depsgraph_get(), fast_read=True,
+                    smooth_pruning=s.smooth_pruning, geometry=geometry(obj, mod))
     return Plan(mod, names, skin)
 
 
 def bind(obj, planned=None):
-    """Binds obj to the armature of its Armature modifier: disables (does not
-    delete) that modifier and adds SkinKit's deformer after it. Raises
-    UserError, having changed nothing. planned: what plan() returned for obj
-    just before. Returns the Plan, whose skin the caller now owns."""
+    """Binds obj to the armature of its Armature modifier: turns that
+    modifier's Vertex Groups off (it stays, deforming nothing, for Blender's
+    relation to the rig) and adds SkinKit's deformer after it, with a carrier
+    of its own. Raises UserError, having changed nothing. planned: what
+    plan() returned for obj just before. Returns the Plan, whose skin the
+    caller now owns."""
     planned = planned or plan(obj)
     mod, names = planned.modifier, planned.bone_names
     s = obj.skinkit
-    mesh = obj.data
     s.armature = mod.object
     s.bones.clear()
     for name in names:
         s.bones.add().name = name
     s.armature_modifier = mod.name
-    s.saved_show_viewport = mod.show_viewport
-    s.saved_show_render = mod.show_render
-    s.vertex_count = len(mesh.vertices)
-    s.topology = topology_signature(mesh)
+    s.saved_vertex_groups = mod.use_vertex_groups
+    s.saved_envelopes = mod.use_bone_envelopes
+    s.vertex_count = planned.skin.num_vertices
+    s.topology = planned.skin.geometry.topology()
+    s.prestack = prestack_signature(obj, mod)
     s.method = 'DQS' if mod.use_deform_preserve_volume else 'LBS'
 
+    carrier = stack.new_carrier(obj)
+    stack.write_positions(carrier, planned.skin.rest)  # the rest shape until the first deform
     deformer = obj.modifiers.new(stack.MODIFIER, 'NODES')
     deformer.node_group = stack.deformer_node_group()
+    stack.set_carrier(deformer, carrier)
     # Off in Edit Mode whatever the Armature modifier had: SkinKit does not
     # deform while the mesh is edited, and stale positions would hide the edits.
     deformer.show_in_editmode = False
     deformer.show_on_cage = False
+    deformer.show_viewport = mod.show_viewport
+    deformer.show_render = mod.show_render
     s.deformer_modifier = deformer.name
+    s.carrier = carrier
     compat.move_modifier(obj, deformer.name, obj.modifiers.find(mod.name) + 1)
-    mod.show_viewport = False
-    mod.show_render = False
-    stack.write_positions(mesh, planned.skin.rest)  # the rest shape until the first deform
+    mod.use_vertex_groups = False
+    mod.use_bone_envelopes = False
+    planned.skin.cache = carrier.data
     s.bound = True
     return planned
 
 
 def unbind(obj):
-    """Restores what bind changed: the Armature modifier's state, no SkinKit
-    modifier, no SkinKit attribute. Safe on a half-broken binding. Returns
-    notes on what it had to repair (for the operator's report)."""
+    """Restores what bind changed: the Armature modifier's settings, no
+    SkinKit modifier, carrier or node group left. Safe on a half-broken
+    binding, and on one made by an earlier SkinKit. Returns notes on what it
+    had to repair (for the operator's report)."""
     s = obj.skinkit
     for fn in hooks.on_unbind:
         fn(obj)
     notes = []
     deformer = stack.deformer_modifier(obj)
-    if deformer is None and s.deformer_modifier:
-        # Its node group was deleted: the emptied modifier is still SkinKit's.
-        named = obj.modifiers.get(s.deformer_modifier)
-        if named is not None and named.type == 'NODES' and named.node_group is None:
-            deformer = named
+    carrier = stack.carrier_of(deformer) or s.carrier
     slot = None
     if deformer is not None:
         slot = list(obj.modifiers).index(deformer)
         obj.modifiers.remove(deformer)
+    if carrier is not None and stack.tagged(carrier, stack.TAG_CARRIER) and not any(
+            o != obj and o.type == 'MESH' and o.skinkit.carrier == carrier
+            for o in bpy.data.objects):
+        stack.remove_carrier(carrier)
     mod = stack.bound_armature_modifier(obj)
     if mod is None and obj.type == 'MESH' and s.armature is not None \
             and s.armature.type == 'ARMATURE' \
             and not any(m.type == 'ARMATURE' and m.object == s.armature for m in obj.modifiers):
         # The Armature modifier was removed while SkinKit deformed (not just
-        # renamed and switched on again): put one back where SkinKit's was,
-        # so the mesh is skinned as before binding.
+        # renamed): put one back where SkinKit's was, so the mesh is skinned
+        # as before binding.
         mod = obj.modifiers.new(s.armature_modifier or "Armature", 'ARMATURE')
         mod.object = s.armature
         mod.use_deform_preserve_volume = s.method == 'DQS'
         if slot is not None and slot < len(obj.modifiers) - 1:
             compat.move_modifier(obj, mod.name, slot)
+        s.saved_vertex_groups, s.saved_envelopes = True, False
         s.saved_show_viewport = s.saved_show_render = True
         notes.append("its Armature modifier was gone and has been added again")
     if mod is not None:
-        mod.show_viewport = s.saved_show_viewport
-        mod.show_render = s.saved_show_render
-    if obj.type == 'MESH':
+        if s.carrier is None and not s.saved_vertex_groups and not mod.show_viewport:
+            # Bound by an earlier SkinKit: it switched the modifier off instead.
+            mod.show_viewport = s.saved_show_viewport
+            mod.show_render = s.saved_show_render
+        else:
+            mod.use_vertex_groups = s.saved_vertex_groups
+            mod.use_bone_envelopes = s.saved_envelopes
+    if obj.type == 'MESH' and compat.is_editable(obj.data):
+        # What an earlier SkinKit kept in the user's mesh.
         compat.remove_attribute(obj.data, stack.ATTRIBUTE)
         compat.remove_attribute(obj.data, CENTERS_ATTRIBUTE)
-    group = bpy.data.node_groups.get(stack.NODE_GROUP)
-    if group is not None and group.users == 0:
-        bpy.data.node_groups.remove(group)
+    stack.remove_unused_groups()
     s.bound = False  # first: the settings below then change nothing live
     s.bones.clear()
     s.armature = None
+    s.carrier = None
     s.armature_modifier = ""
     s.deformer_modifier = ""
     s.vertex_count = 0
     s.topology = ""
+    s.prestack = ""
     s.cor_key = ""
     s.cor_fallbacks = 0
     return notes

@@ -20,7 +20,7 @@ from . import hooks, live
 _busy = False
 
 
-def _run(scene, depsgraph, structure, fast_read=False):
+def _run(scene, depsgraph, structure, fast_read=False, may_evaluate=False):
     global _busy
     if _busy:
         return  # never re-enter (an update triggered by our own update)
@@ -35,7 +35,12 @@ def _run(scene, depsgraph, structure, fast_read=False):
                 solved.update(solve(scene))
             except Exception:  # a handler must never raise into Blender
                 traceback.print_exc()
-        live.update_scene(scene, depsgraph, structure, fast_read, solved)
+        live.update_scene(scene, depsgraph, structure, fast_read, solved, may_evaluate)
+        if not bpy.app.background and live.take_pending_evaluation() and \
+                not bpy.app.timers.is_registered(_evaluate_pending):
+            # What needs evaluating the modifiers before the Armature modifier
+            # is read right after this handler, outside the evaluation.
+            bpy.app.timers.register(_evaluate_pending, first_interval=0.0)
         if solved and not bpy.app.background and not bpy.app.timers.is_registered(_reskin):
             # Blender evaluates the written pose after this handler (with the
             # constraints the Python-composed pose leaves out) without calling
@@ -52,10 +57,17 @@ def _reskin():
     return None  # once
 
 
+def _evaluate_pending():
+    scene = bpy.context.scene
+    if scene is not None:
+        _run(scene, bpy.context.evaluated_depsgraph_get(), structure=True, may_evaluate=True)
+    return None  # once
+
+
 def run_now(scene):
     """Solves the poses and deforms every bound object of scene now (a
-    setting changed)."""
-    _run(scene, bpy.context.evaluated_depsgraph_get(), structure=False)
+    setting changed); outside any evaluation."""
+    _run(scene, bpy.context.evaluated_depsgraph_get(), structure=False, may_evaluate=True)
 
 
 @persistent
@@ -66,8 +78,28 @@ def on_frame_change(scene, depsgraph=None):
 
 @persistent
 def on_depsgraph_update(scene, depsgraph=None):
+    if scene != getattr(bpy.context, "scene", scene):
+        # Another scene sharing the objects: deforming for it too would have
+        # the two rewrite each other's frame forever.
+        return
     depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
-    structure = any(isinstance(u.id, bpy.types.Armature) for u in depsgraph.updates)
+    structure = False
+    meshes, objects = set(), set()
+    for u in depsgraph.updates:
+        original = getattr(u.id, "original", u.id)
+        if isinstance(original, bpy.types.Armature):
+            structure = True
+        elif isinstance(original, bpy.types.Mesh) and u.is_updated_geometry:
+            meshes.add(original.name_full)
+        elif isinstance(original, bpy.types.Object) and original.type == 'MESH':
+            objects.add(original.name_full)
+    meshes -= updates.take_written()
+    if (meshes or objects) and not updates.held():
+        for obj in live.bound_objects(scene):
+            # SkinKit never writes the user's mesh: an update of it is an edit.
+            edited = obj.data.name_full in meshes
+            if edited or obj.name_full in objects:
+                live.changed(obj, edited)
     _run(scene, depsgraph, structure)
 
 
@@ -77,13 +109,14 @@ def _rebuild_all(fast_read):
     live.clear()
     scene = bpy.context.scene
     if scene is not None:
-        _run(scene, bpy.context.evaluated_depsgraph_get(), structure=True, fast_read=fast_read)
+        _run(scene, bpy.context.evaluated_depsgraph_get(), structure=True, fast_read=fast_read,
+             may_evaluate=True)
 
 
 @persistent
 def on_load(*_args):
     updates.release_all()  # a bake interrupted by the load never resumes
-    _rebuild_all(fast_read=True)  # outside any evaluation: the fast weight reader is safe
+    _rebuild_all(fast_read=True)  # outside any evaluation: the fast readers are safe
 
 
 @persistent

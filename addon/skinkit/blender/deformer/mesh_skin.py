@@ -16,13 +16,14 @@ from ... import core, native
 from .. import compat
 from ..data import correctives, shape_keys
 from ..data.bone_slots import BoneSlots
-from ..data.mesh import object_to_armature, rest_positions, triangles
+from ..data.geometry import MeshGeometry
+from ..data.mesh import object_to_armature
 from ..data.shape_keys import ShapeKeyRest
-from ..data.weights import dense_weights, read_influences
 from ..errors import UserError
 
-# Mesh attribute caching the COR centers (rest object space), saved with the
-# .blend; Object.skinkit.cor_key says which inputs they were computed from.
+# Attribute of the carrier's mesh caching the COR centers (rest object
+# space), saved with the .blend; Object.skinkit.cor_key says which inputs
+# they were computed from.
 CENTERS_ATTRIBUTE = "skinkit_cor_center"
 
 
@@ -51,11 +52,16 @@ def dqs_scale_mode(settings):
 class MeshSkin:
     """obj deformed by the bones bone_names of arm_obj. Raises UserError.
     fast_read: read weights through Geometry Nodes (operators and bakes only,
-    not inside depsgraph handlers; see weights.py)."""
+    not inside depsgraph handlers; see weights.py). geometry: what SkinKit's
+    modifier receives (data/geometry.py; default: the mesh itself). cache: a
+    mesh SkinKit owns (the carrier's) where COR centers are kept between
+    sessions, or None."""
 
     def __init__(self, obj, arm_obj, bone_names, max_influences, depsgraph, fast_read=False,
-                 smooth_pruning=False):
+                 smooth_pruning=False, geometry=None, cache=None):
         self.obj = obj
+        self.geometry = geometry or MeshGeometry(obj)
+        self.cache = cache
         self.armature = arm_obj
         self.bone_names = list(bone_names)
         self.max_influences = max_influences
@@ -66,8 +72,8 @@ class MeshSkin:
         self.center_fallbacks = 0
         self.correctives = None      # correctives.Correctives, refreshed per frame
         self.corrective_weights = None
-        self.rest = rest_positions(obj.data)
-        self.influences = read_influences(obj, self.bone_names, by_nodes=fast_read)
+        self.rest = self.geometry.rest()
+        self.influences = self.geometry.influences(self.bone_names, by_nodes=fast_read)
         self.slots = BoneSlots(arm_obj, self.bone_names)
         # Vertices whose B-Bone split depends on where they are.
         offsets, bones = self.influences.offsets, self.influences.bones
@@ -90,6 +96,8 @@ class MeshSkin:
 
     def _refresh_shape_keys(self):
         """Re-reads the shape keys if keys were added, removed or re-related."""
+        if self.geometry.prestack:
+            return  # refused at bind: the modifiers before would see them first
         sig = shape_keys.signature(self.obj)
         if sig != self.shape_signature:
             shape = ShapeKeyRest(self.obj)
@@ -180,7 +188,7 @@ class MeshSkin:
                     raise UserError("Vertex group '%s' for the LBS/DQS blend is missing from '%s'; "
                                     "pick another in the SkinKit panel" % (blend_group,
                                                                             self.obj.name))
-                factors = dense_weights(self.obj, [blend_group])[blend_group]
+                factors = self.geometry.dense([blend_group])[blend_group]
             else:
                 factors = np.full(self.num_vertices, 0.5, dtype=np.float32)
             self.skin.set_blend_factors(factors)
@@ -192,16 +200,16 @@ class MeshSkin:
         """Hash of everything the COR centers depend on: rest shape, weights,
         bone slots, pruning, topology."""
         h = hashlib.blake2b(digest_size=16)
-        for a in (self.rest, *self.influences, triangles(self.obj.data),
+        for a in (self.rest, *self.influences, self.geometry.triangles(),
                   np.asarray(self.slots.segments, dtype=np.int32)):
             h.update(np.ascontiguousarray(a).tobytes())
         h.update(repr((self.max_influences, self.smooth_pruning)).encode())
         return h.hexdigest()
 
     def _load_or_compute_centers(self):
-        mesh = self.obj.data
+        mesh = self.cache
         key = self.centers_key()
-        attr = mesh.attributes.get(CENTERS_ATTRIBUTE)
+        attr = mesh.attributes.get(CENTERS_ATTRIBUTE) if mesh is not None else None
         s = self.obj.skinkit
         if (attr is not None and s.cor_key == key and attr.data_type == 'FLOAT_VECTOR'
                 and attr.domain == 'POINT' and len(attr.data) == self.num_vertices):
@@ -211,11 +219,12 @@ class MeshSkin:
             self.skin.set_centers(centers)
             self.center_fallbacks = s.cor_fallbacks
         else:
-            centers, self.center_fallbacks = self.skin.compute_centers(triangles(mesh))
-            attr = compat.float_vector_attribute(mesh, CENTERS_ATTRIBUTE)
-            attr.data.foreach_set("vector", centers.reshape(-1))
-            s.cor_key = key
-            s.cor_fallbacks = self.center_fallbacks
+            centers, self.center_fallbacks = self.skin.compute_centers(self.geometry.triangles())
+            if mesh is not None and len(mesh.vertices) == self.num_vertices:
+                attr = compat.float_vector_attribute(mesh, CENTERS_ATTRIBUTE)
+                attr.data.foreach_set("vector", centers.reshape(-1))
+                s.cor_key = key
+                s.cor_fallbacks = self.center_fallbacks
         self.centers = centers
 
     def deform(self, method, inputs, out, dqs_scale="two_phase"):

@@ -50,9 +50,9 @@ class SKINKIT_PT_skinning(bpy.types.Panel):
         col.label(text="%d bones, %d vertices" % (len(s.bones), s.vertex_count))
         message = live.status(obj)
         mod = stack.bound_armature_modifier(obj)
-        if not message and mod is not None and (mod.show_viewport or mod.show_render):
-            message = ("Armature modifier '%s' is on again: the mesh is deformed twice. Turn it "
-                       "off, or Unbind." % mod.name)
+        if not message and mod is not None and (mod.use_vertex_groups or mod.use_bone_envelopes):
+            message = ("Armature modifier '%s' deforms again: SkinKit's result replaces it, but "
+                       "Blender computes both. Turn its Vertex Groups off, or Unbind." % mod.name)
         # Characters per line that fit the panel (icon and margins aside).
         width = max(16, int(context.region.width / (7.0 * context.preferences.view.ui_scale)) - 6)
         if message:

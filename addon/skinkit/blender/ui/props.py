@@ -223,6 +223,15 @@ class SkinKitSettings(bpy.types.PropertyGroup):
     bones: CollectionProperty(type=SkinKitBone, options={'HIDDEN'})
     armature_modifier: StringProperty(options={'HIDDEN'})
     deformer_modifier: StringProperty(options={'HIDDEN'})
+    carrier: PointerProperty(type=bpy.types.Object, options={'HIDDEN'},
+                             description="The point cloud SkinKit writes the deformed positions "
+                                         "into (SkinKit's own object, in no scene)")
+    saved_vertex_groups: BoolProperty(options={'HIDDEN'})
+    saved_envelopes: BoolProperty(options={'HIDDEN'})
+    prestack: StringProperty(options={'HIDDEN'},
+                             description="Hash of the modifiers before the Armature modifier "
+                                         "and their settings at bind time")
+    # Bindings made by SkinKit before carriers: the Armature modifier was off.
     saved_show_viewport: BoolProperty(options={'HIDDEN'})
     saved_show_render: BoolProperty(options={'HIDDEN'})
     vertex_count: IntProperty(options={'HIDDEN'})

@@ -26,8 +26,8 @@ import numpy as np
 
 from ... import compat
 from ....core import measure
-from ...data import stack
-from ...data.mesh import rest_positions, triangles
+from ...data import stack, updates
+from ...data.mesh import rest_positions
 
 HEAT_ATTRIBUTE = "skinkit_heat"
 MATERIAL = "SkinKit Compare"
@@ -83,8 +83,8 @@ def enable(obj):
     other.hide_select = True
     other.hide_render = True
     mod = other.modifiers.new(MODIFIER, 'NODES')
-    mod.node_group = stack.deformer_node_group()
-    stack.write_positions(mesh, rest_positions(obj.data))
+    mod.node_group = stack.positions_node_group()
+    stack.write_own_positions(mesh, rest_positions(obj.data))
     obj.skinkit.compare_object = other
     heat = _heat_attribute(obj.data)
     compat.set_active_color(obj.data, heat)
@@ -152,13 +152,19 @@ class State:
     """Per-object buffers of the live comparison (made on the first compared
     frame, forgotten with the live deformer's cache)."""
 
-    def __init__(self, obj):
-        mesh = obj.data
-        self.rest = rest_positions(mesh).astype(np.float64)
-        self.triangles = triangles(mesh)
-        self.edges = np.empty(len(mesh.edges) * 2, dtype=np.int32)
-        mesh.edges.foreach_get("vertices", self.edges)
-        self.edges = self.edges.reshape(-1, 2)
+    def __init__(self, skin):
+        # The geometry SkinKit's modifier receives (after any modifiers
+        # before the Armature modifier), not necessarily the mesh's own.
+        self.rest = skin.rest.astype(np.float64)
+        self.triangles = skin.geometry.triangles()
+        mesh = skin.obj.data
+        if not skin.geometry.prestack:
+            self.edges = np.empty(len(mesh.edges) * 2, dtype=np.int32)
+            mesh.edges.foreach_get("vertices", self.edges)
+            self.edges = self.edges.reshape(-1, 2)
+        else:  # the edges of what the modifiers before make
+            pairs = np.sort(self.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+            self.edges = np.unique(pairs, axis=0).astype(np.int32)
         self.closed = measure.is_closed(self.triangles) if len(self.triangles) else False
         self.rest_volume = measure.volume(self.rest, self.triangles) if self.closed else None
         self.rest_area = _vertex_areas(self.rest, self.triangles, len(self.rest))
@@ -214,7 +220,7 @@ def update(obj, state, skin, inputs, positions, mode):
     skin.prepare(method_b, s.blend_group)
     skin.deform(method_b, inputs, state.out, dqs_scale=mode)
     if other is not None and len(other.data.vertices) == len(state.out):
-        stack.write_positions(other.data, state.out)
+        stack.write_own_positions(other.data, state.out)
     _overlay(obj, state)
     a = positions.astype(np.float64)
     b = state.out.astype(np.float64)
@@ -249,6 +255,7 @@ def update(obj, state, skin, inputs, positions, mode):
         else obj.data.attributes.get(HEAT_ATTRIBUTE)
     if attr is not None and len(attr.data) == len(state.colors):
         attr.data.foreach_set("color", state.colors.reshape(-1))
+        updates.written_by_skinkit(obj.data)
 
 
 def select_most_affected(obj, fraction):
@@ -347,7 +354,7 @@ class FrameObserver:
             return
         state = _states.get(obj.name)
         if state is None:
-            state = _states[obj.name] = State(obj)
+            state = _states[obj.name] = State(skin)
         update(obj, state, skin, inputs, positions, dqs_scale)
 
     @staticmethod
