@@ -85,7 +85,7 @@ def test_edited_rest_shape_is_picked_up_after_edit_mode():
     np.testing.assert_allclose(got, harness.armature_modifier_now(obj), atol=1e-5)
 
 
-def test_rest_during_an_error_includes_shape_keys_and_survives_a_lost_attribute():
+def test_rest_during_an_error_includes_shape_keys_and_survives_a_lost_carrier():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]
     swell, keyed = harness.add_shape_key(obj, "Swell", harness.scale_axis(0, 1.8))
@@ -100,8 +100,8 @@ def test_rest_during_an_error_includes_shape_keys_and_survives_a_lost_attribute(
     swell.value = 1.0  # a key changed during the error shows too
     bpy.context.view_layer.update()
     np.testing.assert_allclose(harness.evaluated_positions(obj), keyed, atol=1e-5)
-    obj.data.attributes.remove(obj.data.attributes["skinkit_position"])
-    bpy.context.view_layer.update()  # lost attribute: rewritten, not all vertices at the origin
+    bpy.data.objects.remove(obj.skinkit.carrier)  # a script deleted SkinKit's carrier
+    bpy.context.view_layer.update()  # the input shown, not all vertices at the origin
     np.testing.assert_allclose(harness.evaluated_positions(obj), keyed, atol=1e-5)
 
 

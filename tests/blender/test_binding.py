@@ -25,7 +25,7 @@ def open_tube():
     return bpy.data.objects["Tube"], bpy.data.objects["Armature"]
 
 
-def test_bind_disables_armature_modifier_and_adds_deformer_after_it():
+def test_bind_keeps_the_armature_modifier_deforming_nothing_and_adds_deformer_after_it():
     obj, arm = open_tube()
     before = stack_state(obj)
     assert harness.bind(obj) == {'FINISHED'}
@@ -36,10 +36,14 @@ def test_bind_disables_armature_modifier_and_adds_deformer_after_it():
     names = [m.name for m in mods]
     arm_index = names.index(s.armature_modifier)
     assert mods[arm_index].type == 'ARMATURE'
-    assert not mods[arm_index].show_viewport and not mods[arm_index].show_render
+    # On as it was (Blender keeps evaluating the rig for it), deforming nothing.
+    assert mods[arm_index].show_viewport and mods[arm_index].show_render
+    assert not mods[arm_index].use_vertex_groups and not mods[arm_index].use_bone_envelopes
     assert mods[arm_index + 1].name == s.deformer_modifier and mods[arm_index + 1].type == 'NODES'
     assert len(mods) == len(before) + 1
-    assert obj.data.attributes.get(stack.ATTRIBUTE) is not None
+    assert stack.carrier_of(mods[arm_index + 1]) == s.carrier is not None
+    assert s.carrier.name not in bpy.context.scene.objects  # SkinKit's own, in no scene
+    assert obj.data.attributes.get(stack.ATTRIBUTE) is None  # the user's mesh is not written
 
 
 def test_unbind_restores_exactly_what_was_there():
@@ -148,12 +152,14 @@ def test_bind_refuses_an_empty_mesh():
     assert not obj.skinkit.bound
 
 
-def test_bind_refuses_a_modifier_before_the_armature_modifier():
+def test_bind_refuses_a_dynamic_modifier_before_the_armature_modifier():
     obj, _ = open_tube()
-    obj.modifiers.new("Subdivision", 'SUBSURF')
-    compat.move_modifier(obj, "Subdivision", 0)
+    obj.modifiers.new("Shrinkwrap", 'SHRINKWRAP')
+    compat.move_modifier(obj, "Shrinkwrap", 0)
     before = stack_state(obj)
-    harness.expect_error(lambda: harness.bind(obj), "Subdivision")
+    harness.expect_error(lambda: harness.bind(obj),
+                         "Modifier 'Shrinkwrap' (Shrinkwrap) before Armature modifier 'Armature' "
+                         "can change from frame to frame")
     assert stack_state(obj) == before and not obj.skinkit.bound
 
 

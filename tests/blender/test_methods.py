@@ -48,7 +48,8 @@ def test_every_method_is_live_and_distinct_when_bent():
                 assert error(got[a], got[b], diag) > 1e-4, (a, b)
     # BLEND without a group is half way, vertex by vertex.
     np.testing.assert_allclose(got["BLEND"], 0.5 * (got["LBS"] + got["DQS"]), atol=1e-5)
-    assert obj.skinkit.cor_key and source.CENTERS_ATTRIBUTE in obj.data.attributes
+    assert obj.skinkit.cor_key and source.CENTERS_ATTRIBUTE in obj.skinkit.carrier.data.attributes
+    assert source.CENTERS_ATTRIBUTE not in obj.data.attributes  # the user's mesh is not written
 
 
 def test_blend_group_at_zero_and_one_is_blenders_lbs_and_dqs():
@@ -114,7 +115,7 @@ def test_cor_centers_are_cached_and_survive_save_and_reload():
     bpy.context.scene.frame_set(20)
     posed = harness.evaluated_positions(obj)
     key = obj.skinkit.cor_key
-    attr = obj.data.attributes[source.CENTERS_ATTRIBUTE]
+    attr = obj.skinkit.carrier.data.attributes[source.CENTERS_ATTRIBUTE]
     centers = np.empty(len(attr.data) * 3, dtype=np.float32)
     attr.data.foreach_get("vector", centers)
     # Centers of a twisting forearm lie near its axis (the Y axis), not on the skin.
@@ -144,6 +145,7 @@ def test_cor_centers_are_cached_and_survive_save_and_reload():
     harness.select_only(obj)
     assert bpy.ops.skinkit.unbind() == {'FINISHED'}
     assert source.CENTERS_ATTRIBUTE not in obj.data.attributes and not obj.skinkit.cor_key
+    assert not any(o.get("skinkit_tag") for o in bpy.data.objects)  # the carrier went too
 
 
 def test_bake_matches_the_live_deformer_for_every_method():

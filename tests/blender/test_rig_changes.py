@@ -106,23 +106,28 @@ def test_deformer_removed_gives_a_message_and_rest():
     obj.modifiers.remove(obj.modifiers[obj.skinkit.deformer_modifier])
     bpy.context.scene.frame_set(10)
     assert "removed or applied" in runtime.status(obj), runtime.status(obj)
-    written = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
-    obj.data.attributes["skinkit_position"].data.foreach_get("vector", written)
-    np.testing.assert_allclose(written.reshape(-1, 3), harness.rest_positions(obj), atol=1e-6)
-    harness.select_only(obj)
-    assert bpy.ops.skinkit.unbind() == {'FINISHED'}  # and cleans up
-    assert [(m.type, m.show_viewport) for m in obj.modifiers] == [('ARMATURE', True)]
-
-
-def test_mesh_shared_after_binding_gives_a_message_and_rest():
-    obj, _ = bound_tube()
-    twin = obj.copy()  # a linked duplicate: same mesh data
-    bpy.context.scene.collection.objects.link(twin)
-    twin.location.x += 2.0
-    bpy.context.view_layer.update()
-    assert "shared" in runtime.status(obj), runtime.status(obj)
+    # The Armature modifier SkinKit keeps deforms nothing: the mesh is at rest.
     np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
                                atol=1e-6)
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.unbind() == {'FINISHED'}  # and cleans up
+    assert [(m.type, m.show_viewport, m.use_vertex_groups) for m in obj.modifiers] == \
+        [('ARMATURE', True, True)]
+    assert not any(o.get("skinkit_tag") for o in bpy.data.objects)
+
+
+def test_mesh_shared_after_binding_deforms_each_object():
+    obj, _ = bound_tube()
+    twin = obj.copy()  # a linked duplicate: same mesh data, same binding, same carrier
+    bpy.context.scene.collection.objects.link(twin)
+    twin.location.x += 2.0
+    twin.rotation_euler.z = 0.5
+    bpy.context.view_layer.update()
+    assert twin.skinkit.carrier != obj.skinkit.carrier  # it got its own
+    for o in (obj, twin):
+        assert runtime.status(o) == "", runtime.status(o)
+        np.testing.assert_allclose(harness.evaluated_positions(o), harness.armature_modifier_now(o),
+                                   atol=1e-5)
 
 
 def test_bone_rename_is_noticed_on_the_next_frames_too():

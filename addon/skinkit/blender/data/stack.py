@@ -23,7 +23,7 @@ import bpy
 
 from .. import compat
 
-TAG = "skinkit"                  # ID property on what SkinKit made
+TAG = "skinkit_tag"              # ID property on what SkinKit made (not "skinkit": Object.skinkit)
 TAG_DEFORMER = "deformer-2"      # the node group (version 2: carrier input)
 TAG_POSITIONS = "positions"      # node group of SkinKit's own meshes (Compare)
 TAG_CARRIER = "carrier"          # the carrier object and its mesh
