@@ -36,7 +36,9 @@ foreach(script ${SKINKIT_BLENDER_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME blender_${name}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh ${SKINKIT_BLENDER} ${CMAKE_BINARY_DIR} ${script})
-  set_tests_properties(blender_${name} PROPERTIES LABELS "blender;blender-binary" TIMEOUT 600)
+  # 77: a test of the script cannot run on this Blender (harness.skip), shown as skipped.
+  set_tests_properties(blender_${name} PROPERTIES LABELS "blender;blender-binary" TIMEOUT 600
+    SKIP_RETURN_CODE 77)
 endforeach()
 
 # The same scripts on official Blender as a Python module (PyPI's bpy), one
@@ -63,7 +65,7 @@ foreach(dir ${SKINKIT_BPY_DIRS})
         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh bpy:${dir}/bin/python
                 ${CMAKE_BINARY_DIR} ${script})
       set_tests_properties(blender${tag}_${name} PROPERTIES LABELS "blender;blender-${version}"
-        TIMEOUT 600)
+        TIMEOUT 600 SKIP_RETURN_CODE 77)
     endforeach()
   endif()
 endforeach()

@@ -1,15 +1,119 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Shared by the Blender test scripts: fixtures, evaluated positions, the
 Armature modifier as ground truth, and a tiny runner that exits non-zero on
-any failure (Blender's --python-exit-code turns an exception into exit 1)."""
+any failure (Blender's --python-exit-code turns an exception into exit 1).
 
+SkinKit's handlers never raise into Blender: they print the traceback, and
+the status says "SkinKit internal error". So the runner watches everything
+written to sys.stdout and sys.stderr from the import of this module on: a
+test during which a traceback or an internal error was printed fails, even
+if its assertions held (one that provokes a traceback on purpose says so
+with expect_traceback). A script that runs no test fails; a test that
+cannot run on this Blender calls skip(), and the script exits with
+SKIP_EXIT (ctest's SKIP_RETURN_CODE) so the skip is reported, not passed.
+tests/blender/run_blender_test.sh checks the whole output once more."""
+
+import contextlib
 import os
+import re
 import sys
 import tempfile
 import traceback
 
 import bpy
 import numpy as np
+
+TRACEBACK = "Traceback (most recent call last)"
+INTERNAL_ERROR = "SkinKit internal error"
+SKIP_EXIT = 77  # ctest's SKIP_RETURN_CODE for the Blender tests (tests/CMakeLists.txt)
+
+
+class _Recorder:
+    """A stream that writes through to the real one and keeps a copy."""
+
+    def __init__(self, stream, log):
+        self._stream = stream
+        self._log = log
+
+    def write(self, text):
+        self._log.append(text)
+        return self._stream.write(text)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+_log = []            # every piece of text written to sys.stdout/sys.stderr
+_declared = []       # (start, end) spans of _log a test said would hold a traceback
+if not isinstance(sys.stdout, _Recorder):
+    sys.stdout = _Recorder(sys.stdout, _log)
+    sys.stderr = _Recorder(sys.stderr, _log)
+
+
+def _undeclared_problems(start, end):
+    """The tracebacks and internal errors printed in _log[start:end] outside
+    the declared spans, as short excerpts."""
+    pieces, pos = [], start
+    for a, b in sorted(_declared):
+        if b <= pos or a >= end:
+            continue
+        pieces.append("".join(_log[pos:max(pos, a)]))
+        pos = max(pos, b)
+    pieces.append("".join(_log[pos:end]))
+    text = "".join(pieces)
+    found = []
+    for needle in (TRACEBACK, INTERNAL_ERROR):
+        i = text.find(needle)
+        if i >= 0:
+            found.append(text[max(0, i - 200):i + 1200])
+    return found
+
+
+@contextlib.contextmanager
+def expect_traceback(needle):
+    """For a test that provokes a traceback on purpose (a handler that must
+    survive an exception): the block must print one that mentions needle,
+    and it does not fail the test."""
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    start = len(_log)
+    yield
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    text = "".join(_log[start:])
+    assert TRACEBACK in text and needle in text, \
+        "expected a traceback mentioning %r, got:\n%s" % (needle, text[-2000:])
+    _declared.append((start, len(_log)))
+
+
+class Skipped(Exception):
+    pass
+
+
+def skip(reason):
+    """Ends the calling test as skipped (the script then exits with SKIP_EXIT)."""
+    raise Skipped(reason)
+
+
+def assert_status(obj, expected):
+    """obj's status is exactly expected: a string, or a compiled regular
+    expression the whole message must match (for names and counts)."""
+    from skinkit.blender import runtime
+    message = runtime.status(obj)
+    if isinstance(expected, str):
+        assert message == expected, "status:\n  got      %r\n  expected %r" % (message, expected)
+    else:
+        assert expected.fullmatch(message), \
+            "status:\n  got      %r\n  expected %r" % (message, expected.pattern)
+
+
+def status_pattern(text, **fields):
+    """A regular expression for assert_status: text taken literally, except
+    each {name} in it, which matches fields[name] (a regex)."""
+    parts = re.split(r"\{(\w+)\}", text)
+    return re.compile("".join(re.escape(p) if i % 2 == 0 else "(?:%s)" % fields[p]
+                              for i, p in enumerate(parts)))
+
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 FIXTURES = os.path.join(ROOT, "blend_fixtures")
@@ -288,19 +392,62 @@ def expect_error(fn, needle):
     raise AssertionError("expected an error mentioning %r" % needle)
 
 
+def _internal_errors():
+    try:
+        from skinkit.blender import runtime
+    except ImportError:
+        return []
+    return [m for m in runtime._messages.values() if INTERNAL_ERROR in m]
+
+
 def run(namespace):
-    """Runs every test_* function of the calling module; prints a summary."""
+    """Runs every test_* function of the calling module; prints a summary
+    and exits 1 on a failure, SKIP_EXIT if a test skipped and none failed.
+    A test fails on an exception, and on a traceback or a SkinKit internal
+    error printed during it (or a status that says so at its end)."""
     tests = [(n, f) for n, f in sorted(namespace.items()) if n.startswith("test_") and callable(f)]
-    failed = 0
+    failed, skipped, passed = [], [], 0
+    before = _undeclared_problems(0, len(_log))
+    if before:
+        failed.append("(before the first test)")
+        print("FAIL before the first test: printed\n" + "\n---\n".join(before))
     for name, fn in tests:
+        start = len(_log)
         try:
-            fn()
+            try:
+                fn()
+            finally:
+                for stream in (sys.stdout, sys.stderr):
+                    stream.flush()
+                end = len(_log)
+            problems = _undeclared_problems(start, end)
+            problems += ["a status says: %s" % m for m in _internal_errors()]
+            if problems:
+                raise AssertionError("printed during the test (an error was swallowed):\n"
+                                     + "\n---\n".join(problems))
             print("PASS %s" % name)
+            passed += 1
+        except Skipped as e:
+            skipped.append(name)
+            print("SKIP %s: %s" % (name, e))
         except Exception:
-            failed += 1
+            failed.append(name)
             print("FAIL %s" % name)
             traceback.print_exc()
-    print("%d passed, %d failed" % (len(tests) - failed, failed))
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    spans = ["".join(_log[a:b]) for a, b in _declared]
+    declared = (sum(t.count(TRACEBACK) for t in spans), sum(t.count(INTERNAL_ERROR) for t in spans))
+    if not tests:
+        failed.append("(no test)")
+        print("FAIL this script defines no test_* function")
+    print("%d passed, %d failed, %d skipped" % (passed, len(failed), len(skipped)))
+    # For run_blender_test.sh, which counts the tracebacks in the whole output.
+    print("harness: %d tests ran, %d expected tracebacks, %d expected internal errors"
+          % ((len(tests),) + declared))
     sys.stdout.flush()
     if failed:
         sys.exit(1)
+    if skipped:
+        sys.exit(SKIP_EXIT)
+

@@ -66,8 +66,7 @@ def test_zip_installs_as_legacy_addon():
 
 def test_zip_installs_as_extension():
     if bpy.app.version < (4, 2, 0):
-        print("SKIP extensions arrived in Blender 4.2; this is %s" % bpy.app.version_string)
-        return
+        harness.skip("extensions arrived in Blender 4.2; this is %s" % bpy.app.version_string)
     install_and_bind("extension")
 
 

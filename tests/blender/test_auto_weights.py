@@ -102,7 +102,9 @@ def test_split_seams_do_not_tear():
         if len(members) > 1:
             spread = np.linalg.norm(posed[members] - posed[members[0]], axis=1).max()
             assert spread < 1e-5, (g, spread)
-    assert rig is not None
+    # ...in a pose that moves the mesh, or nothing could tear.
+    moved = np.linalg.norm(posed - rest, axis=1).max()
+    assert rig.pose is not None and moved > 0.05 * harness.bbox_diagonal(rest), moved
 
 
 def test_options_locked_groups_selected_bones_and_mirror():

@@ -24,9 +24,21 @@ def bound_tube(frame=20):
     return obj, bpy.data.objects["Armature"]
 
 
-def assert_at_rest_with_message(obj, needle):
-    message = runtime.status(obj)
-    assert needle in message, "expected %r in the status, got %r" % (needle, message)
+# The statuses, word for word (a fragment such as 'Lower' would also match
+# the text of an internal error about a KeyError('Lower')).
+ARMATURE_MISSING = ("The armature of 'Tube' is missing from the scene (deleted?). Restore it, "
+                    "Unbind, or Rebind to another armature.")
+LOWER_MISSING = ("Bone 'Lower' is missing from armature 'Armature' (renamed or deleted). Press "
+                 "Rebind to bind the current bones, or undo.")
+
+
+def topology_changed(what):
+    return ("The mesh topology of 'Tube' changed after binding (%s). Press Rebind to bind the "
+            "new mesh, or undo the edit." % what)
+
+
+def assert_at_rest_with_message(obj, expected):
+    harness.assert_status(obj, expected)
     np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
                                atol=1e-6)
 
@@ -34,9 +46,9 @@ def assert_at_rest_with_message(obj, needle):
 def test_topology_changed_after_bind():
     obj, _ = bound_tube()
     harness.edit_mesh(obj, lambda bm: bmesh.ops.delete(bm, geom=[bm.verts[5]], context='VERTS'))
-    assert_at_rest_with_message(obj, "topology")
+    assert_at_rest_with_message(obj, topology_changed("bound to 514 vertices, it has 513 now"))
     bpy.context.scene.frame_set(10)  # scrubbing on keeps it safe
-    assert_at_rest_with_message(obj, "topology")
+    assert_at_rest_with_message(obj, topology_changed("bound to 514 vertices, it has 513 now"))
     bpy.context.view_layer.objects.active = obj
     assert bpy.ops.skinkit.rebind() == {'FINISHED'}
     assert runtime.status(obj) == ""
@@ -53,7 +65,8 @@ def test_topology_changed_in_edit_mode():
     bpy.ops.mesh.sort_elements(type='REVERSE', elements={'VERT'})
     bpy.ops.object.mode_set(mode='OBJECT')
     bpy.context.view_layer.update()
-    assert_at_rest_with_message(obj, "topology")
+    assert_at_rest_with_message(
+        obj, topology_changed("vertices, edges or faces were added, removed or reordered"))
 
 
 def test_flipping_normals_is_not_a_topology_change():
@@ -109,25 +122,25 @@ def test_armature_deleted():
     obj, arm = bound_tube()
     bpy.data.objects.remove(arm)
     bpy.context.view_layer.update()
-    assert_at_rest_with_message(obj, "armature")
+    assert_at_rest_with_message(obj, ARMATURE_MISSING)
     bpy.context.scene.frame_set(3)
-    assert_at_rest_with_message(obj, "armature")
+    assert_at_rest_with_message(obj, ARMATURE_MISSING)
 
 
 def test_armature_unlinked_from_scene():
     obj, arm = bound_tube()
     bpy.context.scene.collection.objects.unlink(arm)
     bpy.context.view_layer.update()
-    assert_at_rest_with_message(obj, "missing from the scene")
+    assert_at_rest_with_message(obj, ARMATURE_MISSING)
 
 
 def test_bone_renamed_then_rebind():
     obj, arm = bound_tube()
     arm.data.bones["Lower"].name = "Forearm"
     bpy.context.view_layer.update()
-    assert_at_rest_with_message(obj, "'Lower'")
+    assert_at_rest_with_message(obj, LOWER_MISSING)
     bpy.context.scene.frame_set(15)
-    assert_at_rest_with_message(obj, "'Lower'")
+    assert_at_rest_with_message(obj, LOWER_MISSING)
     # Renaming the bone back heals the binding without user action.
     arm.data.bones["Forearm"].name = "Lower"
     bpy.context.view_layer.update()

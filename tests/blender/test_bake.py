@@ -65,14 +65,14 @@ def test_alembic_export_matches_the_live_deformer():
     from skinkit.blender import compat
     harness.open_fixture("02_twist_forearm")
     obj = bpy.data.objects["Forearm"]
-    if not compat.has_alembic():
+    assert compat.has_alembic() == bool(bpy.app.build_options.alembic)
+    if not bpy.app.build_options.alembic:
         try:
             bake.export_alembic([obj], "/nonexistent.abc", 1, 2)
         except bake.BindError as e:
             assert "without Alembic" in str(e)
-            print("SKIP this Blender (%s) has no Alembic: checked the message only"
-                  % bpy.app.version_string)
-            return
+            harness.skip("this Blender (%s) is built without Alembic: checked the message only"
+                         % bpy.app.version_string)
         raise AssertionError("export_alembic without Alembic support must fail clearly")
     harness.bind(obj)
     obj.skinkit.method = 'DQS'
@@ -115,7 +115,13 @@ def test_main_job_script_runs_and_reports_agreement():
     for m in ("LBS", "DQS"):
         frames, _ = point_cache.read_pc2(os.path.join(out, "Forearm_%s.pc2" % m))
         assert frames.shape[0] == 24
-    assert build  # ran with the built add-on
+    # It ran with the built add-on: the child finds skinkit where this process
+    # did, in BLENDER_USER_SCRIPTS (env is this environment).
+    import skinkit
+    addons = os.path.realpath(os.path.join(build, "addons"))
+    assert os.path.commonpath([os.path.realpath(skinkit.__file__), addons]) == addons, \
+        (skinkit.__file__, build)
+    assert env["BLENDER_USER_SCRIPTS"] == build
 
 
 harness.run(globals())

@@ -115,9 +115,13 @@ def test_direct_path_from_the_actions_equals_blenders_evaluation():
                                     ("04_messy_rig", "Messy", False)):
         harness.open_fixture(fixture)
         obj = bpy.data.objects[name]
-        harness.bind(obj)
         scene = bpy.context.scene
         frames = list(range(scene.frame_start, scene.frame_end + 1))
+        # The reference: Blender's own Armature modifier on every frame.
+        truth = harness.armature_modifier_truth(obj, False, frames)
+        diag = harness.bbox_diagonal(harness.rest_positions(obj))
+        harness.bind(obj)
+        assert obj.skinkit.method == 'LBS'
         src = bake.bake_source(obj)
         assert (bake.direct_poses(src, frames) is not None) == eligible, fixture
         src.close()
@@ -128,7 +132,10 @@ def test_direct_path_from_the_actions_equals_blenders_evaluation():
                                lambda o: os.path.join(folder, "%s.pc2" % direct))
             job.run(direct=direct)
             out[direct] = point_cache.read_pc2(job.finish()[name])[0]
-        np.testing.assert_allclose(out[True], out[False], atol=1e-5, err_msg=fixture)
+            for i, f in enumerate(frames):
+                err = np.linalg.norm(out[direct][i] - truth[f], axis=1).max() / diag
+                assert err < 1e-5, "%s, direct=%s, frame %d: %.3g of the diagonal from " \
+                    "the Armature modifier" % (fixture, direct, f, err)
 
 
 def test_bbone_bake_takes_the_serial_path_and_equals_the_live_deformer():
@@ -180,10 +187,10 @@ def test_command_line_bakes_with_clear_exit_codes():
     bad = subprocess.run([WRAPPER, fixture, "--frames", "x-y"], capture_output=True, text=True,
                          env=wrapper_env(), timeout=300)
     assert bad.returncode == 2 and "--frames" in bad.stderr, (bad.returncode, bad.stderr[-500:])
-    from skinkit.blender import compat
     abc = subprocess.run([WRAPPER, fixture, "--frames", "1-5", "--format", "abc", "--out", out],
                          capture_output=True, text=True, env=wrapper_env(), timeout=300)
-    if compat.has_alembic():
+    # Which outcome is right comes from Blender's build, not from SkinKit's check.
+    if bpy.app.build_options.alembic:
         assert abc.returncode == 0 and os.path.exists(
             os.path.join(folder, "02_twist_forearm_all.abc")), abc.stderr[-1000:]
     else:

@@ -81,7 +81,8 @@ def test_second_method_heat_map_and_figures():
 
     scene.frame_set(24)
     a, b = harness.evaluated_positions(obj), second(obj)
-    assert np.abs(a - truth["LBS"][24]).max() < 1e-5 * diag * 10
+    # The suite's own bounds against the Armature modifier (harness.max_errors users).
+    assert np.abs(a - truth["LBS"][24]).max() < 1e-5 * diag, np.abs(a - truth["LBS"][24]).max()
     assert np.abs(b - truth["DQS"][24]).max() < 1e-4 * diag
     d = np.linalg.norm(a - b, axis=1)
     fig = compare.figures[obj.name]

@@ -198,10 +198,11 @@ def test_errors_are_clear():
 def test_compared_with_the_bundled_corrective_shape_keys_addon():
     import addon_utils
     import time
-    if addon_utils.enable("animation_add_corrective_shape_key", default_set=True) is None:
-        print("SKIP the Corrective Shape Keys add-on is not bundled with Blender %s"
-              % bpy.app.version_string)
-        return
+    name = "animation_add_corrective_shape_key"
+    if name not in {m.__name__ for m in addon_utils.modules()}:  # enable() would print a traceback
+        harness.skip("the Corrective Shape Keys add-on is not bundled with Blender %s"
+                     % bpy.app.version_string)
+    assert addon_utils.enable(name, default_set=True) is not None
     rows = []
     for method in ("LBS", "DQS"):
         # Theirs: a shape key on the mesh through its Armature modifier.

@@ -29,11 +29,31 @@ def bound_tube(frame=20):
     return obj, bpy.data.objects["Armature"], rest, weights
 
 
-def assert_message_and_rest(obj, needle, rest):
-    """The status names the problem and the mesh shows its rest shape, which
-    is untouched."""
-    message = runtime.status(obj)
-    assert needle in message, "expected %r in the status, got %r" % (needle, message)
+# The statuses, word for word (a fragment such as 'Lower' would also match
+# the text of an internal error about a KeyError('Lower')).
+ARMATURE_MISSING = ("The armature of 'Tube' is missing from the scene (deleted?). Restore it, "
+                    "Unbind, or Rebind to another armature.")
+LOWER_MISSING = ("Bone 'Lower' is missing from armature 'Armature' (renamed or deleted). Press "
+                 "Rebind to bind the current bones, or undo.")
+NOT_AN_ARMATURE = ("The armature of 'Tube' is set to 'Tube', which is not an armature. Unbind, "
+                   "or Rebind to an armature.")
+DEFORMER_REMOVED = ("SkinKit's modifier on 'Tube' was removed or applied. Unbind to restore the "
+                    "Armature modifier, or Rebind.")
+LINKED = ("'Tube' is linked from 'character.blend', which Blender keeps read-only, so SkinKit "
+          "cannot deform it live here; it shows the shape it was saved with. Bake a point cache "
+          "in the library file, or Unbind there to use Blender's Armature modifier.")
+ZERO_SCALE = "'Tube' or its armature has a zero scale"
+
+
+def topology_changed(now):
+    return ("The mesh topology of 'Tube' changed after binding (bound to 514 vertices, it has %d "
+            "now). Press Rebind to bind the new mesh, or undo the edit." % now)
+
+
+def assert_message_and_rest(obj, expected, rest):
+    """The status is expected, word for word, and the mesh shows its rest
+    shape, which is untouched."""
+    harness.assert_status(obj, expected)
     np.testing.assert_array_equal(harness.rest_positions(obj), rest)
     np.testing.assert_allclose(harness.evaluated_positions(obj), rest, atol=1e-6)
 
@@ -149,12 +169,11 @@ def test_a_mesh_bound_in_a_library_then_linked_into_a_shot():
     assert obj.library is not None and obj.skinkit.bound
     for frame in (1, 20):
         bpy.context.scene.frame_set(frame)
-        assert "linked from" in runtime.status(obj) and "read-only" in runtime.status(obj), \
-            runtime.status(obj)
+        harness.assert_status(obj, LINKED)
         np.testing.assert_array_equal(harness.rest_positions(obj), rest)
         np.testing.assert_allclose(harness.evaluated_positions(obj), saved_shape, atol=1e-6)
     obj = harness.assert_exact_round_trip(obj)
-    assert "read-only" in runtime.status(obj)
+    harness.assert_status(obj, LINKED)
 
 
 # --- the rig changes after binding ----------------------------------------------
@@ -163,9 +182,9 @@ def test_armature_deleted_after_bind():
     obj, arm, rest, weights = bound_tube()
     bpy.data.objects.remove(arm)
     bpy.context.view_layer.update()
-    assert_message_and_rest(obj, "armature", rest)
+    assert_message_and_rest(obj, ARMATURE_MISSING, rest)
     obj = harness.assert_exact_round_trip(obj)
-    assert_message_and_rest(obj, "armature", rest)
+    assert_message_and_rest(obj, ARMATURE_MISSING, rest)
     assert harness.vertex_weights(obj) == weights
 
 
@@ -188,11 +207,11 @@ def test_bone_deleted_after_bind():
     arm.data.edit_bones.remove(arm.data.edit_bones["Lower"])
     bpy.ops.object.mode_set(mode='OBJECT')
     bpy.context.view_layer.update()
-    assert_message_and_rest(obj, "'Lower'", rest)
+    assert_message_and_rest(obj, LOWER_MISSING, rest)
     bpy.context.scene.frame_set(8)  # scrubbing on stays safe
-    assert_message_and_rest(obj, "'Lower'", rest)
+    assert_message_and_rest(obj, LOWER_MISSING, rest)
     obj = harness.assert_exact_round_trip(obj)
-    assert_message_and_rest(obj, "'Lower'", rest)
+    assert_message_and_rest(obj, LOWER_MISSING, rest)
     assert harness.vertex_weights(obj) == weights
 
 
@@ -200,16 +219,16 @@ def test_bone_renamed_after_bind_survives_save_and_reload():
     obj, arm, rest, _ = bound_tube()
     arm.data.bones["Lower"].name = "Forearm"
     bpy.context.view_layer.update()
-    assert_message_and_rest(obj, "'Lower'", rest)
+    assert_message_and_rest(obj, LOWER_MISSING, rest)
     obj = harness.assert_exact_round_trip(obj)
-    assert_message_and_rest(obj, "'Lower'", rest)
+    assert_message_and_rest(obj, LOWER_MISSING, rest)
 
 
 def test_armature_setting_pointed_at_a_mesh_by_a_script():
     obj, _, rest, _ = bound_tube()
     obj.skinkit.armature = obj  # the panel's picker refuses this; Python does not
     obj = harness.assert_exact_round_trip(obj)
-    assert_message_and_rest(obj, "not an armature", rest)
+    assert_message_and_rest(obj, NOT_AN_ARMATURE, rest)
     harness.select_only(obj)
     assert bpy.ops.skinkit.rebind() == {'FINISHED'}  # from the Armature modifier again
     assert runtime.status(obj) == "" and obj.skinkit.armature.name == "Armature"
@@ -237,7 +256,7 @@ def test_unbind_after_the_armature_modifier_or_the_node_group_was_deleted():
     assert harness.bind(obj) == {'FINISHED'}
     bpy.data.node_groups.remove(obj.modifiers[obj.skinkit.deformer_modifier].node_group)
     bpy.context.view_layer.update()
-    assert_message_and_rest(obj, "removed", rest)
+    assert_message_and_rest(obj, DEFORMER_REMOVED, rest)
     obj = harness.assert_exact_round_trip(obj)
     harness.select_only(obj)
     assert bpy.ops.skinkit.unbind() == {'FINISHED'}
@@ -251,29 +270,29 @@ def test_vertices_added_after_bind():
     harness.edit_mesh(obj, lambda bm: bm.verts.new((0.0, 0.0, 5.0)))
     rest = harness.rest_positions(obj)  # the user's edit is kept, not undone
     assert rest.shape[0] == len(obj.data.vertices)
-    assert_message_and_rest(obj, "topology", rest)
+    assert_message_and_rest(obj, topology_changed(515), rest)
     obj = harness.assert_exact_round_trip(obj)
-    assert_message_and_rest(obj, "topology", rest)
+    assert_message_and_rest(obj, topology_changed(515), rest)
 
 
 def test_vertices_removed_after_bind():
     obj, _, _, _ = bound_tube()
     harness.edit_mesh(obj, lambda bm: bmesh.ops.delete(bm, geom=bm.verts[:10], context='VERTS'))
     rest = harness.rest_positions(obj)
-    assert_message_and_rest(obj, "topology", rest)
+    assert_message_and_rest(obj, topology_changed(504), rest)
     obj = harness.assert_exact_round_trip(obj)
-    assert_message_and_rest(obj, "topology", rest)
+    assert_message_and_rest(obj, topology_changed(504), rest)
 
 
 def test_mesh_emptied_after_bind():
     obj, _, _, _ = bound_tube()
     obj.data.clear_geometry()
     bpy.context.view_layer.update()
-    assert "topology" in runtime.status(obj), runtime.status(obj)
+    harness.assert_status(obj, topology_changed(0))
     assert len(harness.evaluated_positions(obj)) == 0
     bpy.context.scene.frame_set(5)
     obj = harness.assert_exact_round_trip(obj)
-    assert "topology" in runtime.status(obj)
+    harness.assert_status(obj, topology_changed(0))
     harness.select_only(obj)
     harness.expect_error(lambda: bpy.ops.skinkit.rebind(), "no vertices")
     assert obj.skinkit.bound  # a failed Rebind keeps the binding
@@ -318,7 +337,7 @@ def test_object_scaled_to_zero_after_bind():
     for name in ("Tube", "Armature"):
         bpy.data.objects[name].scale = (0.0, 0.0, 0.0)
         bpy.context.view_layer.update()
-        assert_message_and_rest(obj, "zero scale", rest)
+        assert_message_and_rest(obj, ZERO_SCALE, rest)
         obj = harness.assert_exact_round_trip(obj)
         bpy.data.objects[name].scale = (1.0, 1.0, 1.0)  # and back: it heals without Rebind
         bpy.context.view_layer.update()

@@ -84,11 +84,13 @@ def test_live_chain_reaches_keeps_lengths_and_bends_to_the_pole_and_the_skin_fol
     root, mid, end = joints(arm)
     direction = np.array([0.0, 3.0, 0.5]) - root
     direction /= np.linalg.norm(direction)
-    assert np.linalg.norm(np.cross(end - root, direction)) < 1e-5 and ik.status[("Armature", "Leg")]
+    assert np.linalg.norm(np.cross(end - root, direction)) < 1e-5
+    assert ik.status[("Armature", "Leg")] == "target out of reach", ik.status
     chain.max_stretch = 2.0
     bpy.context.view_layer.update()
     root, mid, end = joints(arm)
     assert np.linalg.norm(end - [0.0, 3.0, 0.5]) < 1e-4
+    assert ik.status[("Armature", "Leg")] == "", ik.status
 
 
 def test_keyed_target_is_followed_on_every_frame():
@@ -156,6 +158,8 @@ def test_exact_where_blenders_ik_constraint_leaves_a_residual_same_bend_side():
     near = slice(200, None)
     print("near full extension: SkinKit max %.2e, Blender max %.2e"
           % (ours[near].max(), theirs[near].max()))
+    # Exact there too, where the iterative constraint converges slowest.
+    assert ours[near].max() < 1e-5 * 2.0 and theirs[near].max() > ours[near].max()
     assert same_side >= 0.97 * len(targets)
 
 
@@ -232,7 +236,8 @@ def test_broken_chain_gives_a_message_and_changes_nothing():
     obj, arm, target, pole, chain = leg()
     chain.lower = "Nope"
     bpy.context.scene.frame_set(5)
-    assert "missing" in ik.status[("Armature", "Leg")]
+    assert ik.status[("Armature", "Leg")] == "IK chain 'Leg': lower bone 'Nope' is missing", \
+        ik.status
     harness.select_only(arm)
     harness.expect_error(lambda: bpy.ops.skinkit.bake_ik(), "missing")
 

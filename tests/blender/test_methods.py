@@ -61,7 +61,8 @@ def test_blend_group_at_zero_and_one_is_blenders_lbs_and_dqs():
     obj.skinkit.blend_group = "Mix"  # missing: a clear message, rest shape
     bpy.context.scene.frame_set(frames[0])
     from skinkit.blender import runtime
-    assert "Mix" in runtime.status(obj), runtime.status(obj)
+    harness.assert_status(obj, "Vertex group 'Mix' for the LBS/DQS blend is missing from 'Body'; "
+                               "pick another in the SkinKit panel")
     for weight, method in ((0.0, "LBS"), (1.0, "DQS")):
         paint_group(obj, "Mix", weight)
         obj.skinkit.blend_group = ""  # re-read the group: weights were edited

@@ -105,7 +105,8 @@ def test_deformer_removed_gives_a_message_and_rest():
     obj, _ = bound_tube()
     obj.modifiers.remove(obj.modifiers[obj.skinkit.deformer_modifier])
     bpy.context.scene.frame_set(10)
-    assert "removed or applied" in runtime.status(obj), runtime.status(obj)
+    harness.assert_status(obj, "SkinKit's modifier on 'Tube' was removed or applied. Unbind to "
+                               "restore the Armature modifier, or Rebind.")
     written = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
     obj.data.attributes["skinkit_position"].data.foreach_get("vector", written)
     np.testing.assert_allclose(written.reshape(-1, 3), harness.rest_positions(obj), atol=1e-6)
@@ -120,7 +121,9 @@ def test_mesh_shared_after_binding_gives_a_message_and_rest():
     bpy.context.scene.collection.objects.link(twin)
     twin.location.x += 2.0
     bpy.context.view_layer.update()
-    assert "shared" in runtime.status(obj), runtime.status(obj)
+    harness.assert_status(obj, "Mesh 'Tube' is now shared by 2 objects; SkinKit deforms "
+                               "single-user meshes. Make it single-user (Object > Relations > "
+                               "Make Single User).")
     np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
                                atol=1e-6)
 
@@ -131,7 +134,8 @@ def test_bone_rename_is_noticed_on_the_next_frames_too():
     bpy.context.view_layer.update()
     for f in (5, 6):
         bpy.context.scene.frame_set(f)  # frame changes alone do not heal it
-        assert "'Lower'" in runtime.status(obj)
+        harness.assert_status(obj, "Bone 'Lower' is missing from armature 'Armature' (renamed or "
+                                   "deleted). Press Rebind to bind the current bones, or undo.")
         np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
                                    atol=1e-6)
 

@@ -34,8 +34,11 @@ def blender_subdivided(obj, cage, levels):
 
 
 def matched_error(a, b, diag):
-    """Largest distance from each point of a to the nearest point of b
-    (vertex orders differ between OpenSubdiv's levels and Blender's mesh)."""
+    """Largest distance between matched points of a and b, as a fraction of
+    diag, where the match must be one to one (vertex orders differ between
+    OpenSubdiv's levels and Blender's mesh): sorted coordinates, or else each
+    point of a to its nearest point of b, which must then use every point of
+    b exactly once (a collapsed or missing vertex fails)."""
     assert a.shape == b.shape, (a.shape, b.shape)
     order_a = np.lexsort(np.round(a / (1e-6 * diag)).T[::-1])
     order_b = np.lexsort(np.round(b / (1e-6 * diag)).T[::-1])
@@ -43,10 +46,14 @@ def matched_error(a, b, diag):
     if exact / diag < 1e-4:
         return exact / diag
     # Rounding may order near-ties differently: nearest neighbour, in blocks.
-    worst = 0.0
+    worst, nearest = 0.0, np.empty(len(a), dtype=np.int64)
     for start in range(0, len(a), 512):
-        d = np.linalg.norm(a[start:start + 512, None] - b[None], axis=2).min(1)
-        worst = max(worst, d.max())
+        d = np.linalg.norm(a[start:start + 512, None] - b[None], axis=2)
+        nearest[start:start + 512] = d.argmin(1)
+        worst = max(worst, d.min(1).max())
+    used = np.bincount(nearest, minlength=len(b))
+    assert (used == 1).all(), "not one to one: %d points of b matched twice or more, %d never" % (
+        int((used > 1).sum()), int((used == 0).sum()))
     return worst / diag
 
 

@@ -97,7 +97,9 @@ def test_undo_and_redo_rebind_after_a_topology_change():
     obj = open_tube()
     harness.bind(obj)
     harness.edit_mesh(obj, lambda bm: bmesh.ops.delete(bm, geom=[bm.verts[0]], context='VERTS'))
-    assert "topology" in runtime.status(obj)
+    harness.assert_status(obj, "The mesh topology of 'Tube' changed after binding (bound to 514 "
+                               "vertices, it has 513 now). Press Rebind to bind the new mesh, or "
+                               "undo the edit.")
     obj = undo_redo_check("Tube", lambda: as_a_click(bpy.ops.skinkit.rebind))
     assert_live(obj)
 

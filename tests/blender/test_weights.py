@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The two vertex-group readers (Geometry Nodes, Python loop) give the same
-CSR influences, the Armature modifier's groups only, and refuse bad weights."""
+"""The two vertex-group readers (Geometry Nodes, Python loop) give Blender's
+own vertex groups as CSR influences, the Armature modifier's groups only, and
+refuse bad weights."""
 
 import os
 import sys
@@ -14,12 +15,34 @@ import harness  # noqa: E402
 from skinkit.blender import binding, weights  # noqa: E402
 
 
+def blender_influences(obj, names):
+    """The reference, from Blender's own data: each vertex's groups
+    (MeshVertex.groups) that name a bone of names, weight not 0, ordered by
+    bone index, as CSR (offsets, bone indices, float32 weights)."""
+    index = {n: i for i, n in enumerate(names)}
+    bone_of_group = {g.index: index[g.name] for g in obj.vertex_groups if g.name in index}
+    offsets, bones, values = [0], [], []
+    for v in obj.data.vertices:
+        row = sorted((bone_of_group[g.group], g.weight) for g in v.groups
+                     if g.group in bone_of_group and g.weight != 0.0)
+        bones += [b for b, _ in row]
+        values += [w for _, w in row]
+        offsets.append(len(bones))
+    return np.array(offsets), np.array(bones), np.array(values, dtype=np.float32)
+
+
 def both(obj, names):
-    fast = weights.read_influences(obj, names, by_nodes=True)
-    slow = weights.read_influences(obj, names, by_nodes=False)
-    for a, b in zip(fast, slow):
-        np.testing.assert_array_equal(a, b)
-    return slow
+    """Both readers (Geometry Nodes, Python loop) give Blender's own weights."""
+    expected = blender_influences(obj, names)
+    for by_nodes in (True, False):
+        start = len(harness._log)
+        got = weights.read_influences(obj, names, by_nodes=by_nodes)
+        printed = "".join(harness._log[start:])
+        assert "through nodes failed" not in printed, printed  # no silent fallback
+        for a, b, what in zip(got, expected, ("offsets", "bones", "weights")):
+            np.testing.assert_array_equal(a, b, err_msg="%s reader, %s" % (
+                "node" if by_nodes else "loop", what))
+    return expected
 
 
 def test_readers_agree_on_the_fixtures():
@@ -31,15 +54,6 @@ def test_readers_agree_on_the_fixtures():
         names = binding.deform_bone_names(obj, mod.object)
         offsets, bones, values = both(obj, names)
         assert offsets[-1] == len(bones) > len(obj.data.vertices) // 2
-        # Spot check against the vertex's own groups.
-        v = int(np.argmax(np.diff(offsets)))
-        expected = sorted((names.index(obj.vertex_groups[g.group].name), g.weight)
-                          for g in obj.data.vertices[v].groups
-                          if obj.vertex_groups[g.group].name in names and g.weight)
-        got = list(zip(bones[offsets[v]:offsets[v + 1]].tolist(),
-                       values[offsets[v]:offsets[v + 1]].tolist()))
-        assert [b for b, _ in got] == [b for b, _ in expected], (got, expected)
-        np.testing.assert_allclose([w for _, w in got], [w for _, w in expected], rtol=1e-6)
     # The reader leaves nothing behind.
     assert not [o for o in bpy.data.objects if o.name.startswith(".SkinKit")]
     assert not [g for g in bpy.data.node_groups if g.name.startswith(".SkinKit")]
@@ -70,7 +84,7 @@ def test_several_chunks_name_clashes_and_a_failing_node_path():
         finally:
             weights._reader_group = original
         assert len(calls) == 2
-        for a, b in zip(fast, weights.read_influences(obj, names, by_nodes=False)):
+        for a, b in zip(fast, blender_influences(obj, names)):
             np.testing.assert_array_equal(a, b)
     finally:
         weights._CHUNK_FLOATS = saved

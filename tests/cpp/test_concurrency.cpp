@@ -8,6 +8,7 @@
 #include "skinkit_c.h"
 
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <thread>
 #include <vector>
@@ -274,6 +275,12 @@ TEST(Concurrency, ApplyDeltasInParallelGivesTheSameBits) {
   };
   ASSERT_EQ(skinkit_configure(1, -1), SKINKIT_OK);
   const std::vector<float> want = apply();
+  // The closed form, in double: out = base + sum_c weights[c] deltas[c].
+  for (size_t i = 0; i < base.size(); ++i) {
+    double ref = base[i];
+    for (int32_t c = 0; c < count; ++c) ref += double(weights[c]) * deltas[c * base.size() + i];
+    ASSERT_NEAR(want[i], ref, 1e-5 * (1.0 + std::abs(ref))) << "element " << i;
+  }
   for (int32_t threads : {2, 4}) {
     ASSERT_EQ(skinkit_configure(threads, -1), SKINKIT_OK);
     EXPECT_EQ(apply(), want) << threads << " threads";

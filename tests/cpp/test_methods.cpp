@@ -4,7 +4,12 @@
 // scalar baseline and one thread against two.
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <map>
 #include <random>
+#include <set>
+#include <sstream>
+#include <string>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -176,6 +181,26 @@ glm::dmat4 blend_rigid(const std::vector<std::pair<glm::dmat4, double>>& maps) {
   return out;
 }
 
+// Blender 3.4's split of a bone's map for DQS (mat4_to_dquat): unless B =
+// pose rest^-1 is a rotation, the pose matrix is orthogonalized keeping its
+// Y axis (orthogonalize_m4(m, 1): Y normalized, X made orthogonal to it in
+// the X-Y plane, Z = X x Y), with the pose's head; rigid = that frame rest^-1
+// and scale = rest frame^-1 pose rest^-1, so B = rigid scale. Written here by
+// Gram-Schmidt, independently of the library's split_rigid_scale. (On a
+// rotation B the frame is the pose itself, so one formula serves both.)
+struct Split {
+  glm::dmat4 rigid, scale;
+};
+
+Split blender_split(const glm::dmat4& rest, const glm::dmat4& pose) {
+  const glm::dvec3 y = glm::normalize(glm::dvec3(pose[1]));
+  const glm::dvec3 x0(pose[0]);
+  const glm::dvec3 x = glm::normalize(x0 - glm::dot(x0, y) * y);
+  const glm::dvec3 z = glm::cross(x, y);
+  glm::dmat4 frame(glm::dvec4(x, 0.0), glm::dvec4(y, 0.0), glm::dvec4(z, 0.0), pose[3]);
+  return {frame * glm::inverse(rest), rest * glm::inverse(frame) * pose * glm::inverse(rest)};
+}
+
 glm::dvec3 reference(const Scene& s, int v, Method m, DqsScale mode, const glm::dmat4& pre) {
   const glm::dmat4 post = glm::inverse(pre);
   const Infl in = influences_of(s, v);
@@ -187,7 +212,7 @@ glm::dvec3 reference(const Scene& s, int v, Method m, DqsScale mode, const glm::
     std::vector<std::pair<glm::dmat4, double>> maps;
     glm::dmat4 sc(0.0);
     for (auto [b, w] : in.bw) {
-      const RigidScale split = split_rigid_scale(s.bind[b], s.pose[b]);
+      const Split split = blender_split(s.bind[b], s.pose[b]);
       if (mode == DqsScale::kTwoPhase) {
         maps.push_back({split.rigid, w});
       } else {
@@ -215,7 +240,7 @@ glm::dvec3 reference(const Scene& s, int v, Method m, DqsScale mode, const glm::
       glm::dmat4 sc(0.0);
       glm::dvec3 moved(0.0);
       for (auto [b, w] : in.bw) {
-        const RigidScale split = split_rigid_scale(s.bind[b], s.pose[b]);
+        const Split split = blender_split(s.bind[b], s.pose[b]);
         maps.push_back({split.rigid, w});
         sc += w * split.scale;
         moved += w * apply(B(b), ca);
@@ -274,6 +299,9 @@ TEST(Methods, ScaledBoneSplitIsRigidTimesScaleAboutTheRestHead) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) EXPECT_NEAR(rtr[i][j], i == j ? 1.0 : 0.0, 1e-12);
     EXPECT_EQ(split.scaled, b % 2 == 1);
+    const Split rule = blender_split(s.bind[b], s.pose[b]);  // Blender's documented split
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(split.rigid[i][j], rule.rigid[i][j], 1e-12);
     // The scale fixes the bone's rest head.
     const glm::dvec3 head(s.bind[b][3]);
     const glm::dvec3 moved = apply(split.scale, head);
@@ -386,8 +414,45 @@ TEST(Methods, NormalsAndTangentsStayUnitAndPerpendicular) {
   }
 }
 
+// The instruction sets this CPU runs, read here from the kernel's CPU flags
+// (/proc/cpuinfo), not from the library's own detection: a library that
+// misses AVX2 and falls back to scalar on every machine must fail below.
+std::set<Isa> isas_of_this_cpu() {
+  std::set<Isa> out{Isa::kScalar};
+#if defined(__x86_64__) || defined(__i386__)
+  std::set<std::string> flags;
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  for (std::string line; std::getline(cpuinfo, line);) {
+    if (line.rfind("flags", 0) != 0) continue;
+    std::istringstream words(line.substr(line.find(':') + 1));
+    for (std::string w; words >> w;) flags.insert(w);
+    break;
+  }
+  if (!cpuinfo.is_open()) {  // no /proc: the compiler's own CPUID reading
+#define SKINKIT_TEST_FLAG(f) if (__builtin_cpu_supports(f)) flags.insert(f)
+    SKINKIT_TEST_FLAG("avx2");
+    SKINKIT_TEST_FLAG("fma");
+    SKINKIT_TEST_FLAG("avx512f");
+    SKINKIT_TEST_FLAG("avx512vl");
+    SKINKIT_TEST_FLAG("avx512bw");
+    SKINKIT_TEST_FLAG("avx512dq");
+#undef SKINKIT_TEST_FLAG
+  }
+  const bool avx2 = flags.count("avx2") && flags.count("fma");
+  if (avx2) out.insert(Isa::kAvx2);
+  if (avx2 && flags.count("avx512f") && flags.count("avx512vl") && flags.count("avx512bw") &&
+      flags.count("avx512dq"))
+    out.insert(Isa::kAvx512);
+#endif
+  return out;
+}
+
 TEST(Methods, EveryInstructionSetMatchesTheScalarBaselineAndThreadsDoNotChangeBits) {
-  int compared = 0;
+  const std::set<Isa> cpu = isas_of_this_cpu();
+  for (Isa isa : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512})
+    EXPECT_EQ(isa_supported(isa), cpu.count(isa) == 1)
+        << isa_name(isa) << ": the library's detection disagrees with /proc/cpuinfo";
+  std::map<Isa, int> compared;
   // Unscaled bones and a rigid space reach the rigid kernels (8 vertices per
   // step); scaled ones the general kernels. 40003 vertices: chunks of the
   // pool, 8-vertex blocks and a remainder.
@@ -398,8 +463,7 @@ TEST(Methods, EveryInstructionSetMatchesTheScalarBaselineAndThreadsDoNotChangeBi
     for (Method m : kMethods)
       for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot}) {
         const Out base = run(skin, s, m, mode, pre, int(Isa::kScalar), 1);
-        for (Isa isa : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512}) {
-          if (!isa_supported(isa)) continue;
+        for (Isa isa : cpu) {
           const Out one = run(skin, s, m, mode, pre, int(isa), 1);
           const Out two = run(skin, s, m, mode, pre, int(isa), 2);
           EXPECT_EQ(one.p, two.p) << isa_name(isa);
@@ -409,11 +473,14 @@ TEST(Methods, EveryInstructionSetMatchesTheScalarBaselineAndThreadsDoNotChangeBi
             ASSERT_NEAR(one.n[i], base.n[i], 2e-4) << isa_name(isa) << " method " << int(m);
             ASSERT_NEAR(one.t[i], base.t[i], 2e-4) << isa_name(isa) << " method " << int(m);
           }
-          ++compared;
+          ++compared[isa];
         }
       }
   }
-  EXPECT_GE(compared, 32);
+  // 2 scalings x spaces x methods x 2 DQS scale modes, on every ISA of this CPU.
+  const int cases = 2 * int(spaces().size()) * int(std::size(kMethods)) * 2;
+  for (Isa isa : cpu) EXPECT_EQ(compared[isa], cases) << isa_name(isa);
+  EXPECT_EQ(compared.size(), cpu.size());
 }
 
 TEST(Methods, MissingPerVertexDataAndUnsupportedIsaAreClearErrors) {

@@ -32,7 +32,9 @@ TEST(Parallel, AnExceptionInAChunkReachesTheCallerAndThePoolStillWorks) {
                                 done += e - b;
                               }),
                  std::runtime_error);
-    EXPECT_GT(done.load(), 0);  // the other chunk still ran to its end
+    // Two threads, two chunks of 50000; the thrower's chunk throws before
+    // adding, so the other chunk, run to its end, is exactly what is done.
+    EXPECT_EQ(done.load(), 50000);
     std::atomic<int64_t> after{0};
     parallel_for(100000, 1000, 2, [&](int64_t b, int64_t e) { after += e - b; });
     EXPECT_EQ(after.load(), 100000);

@@ -93,17 +93,28 @@ def steps(n):
         check(fig is not None and fig.max_distance > 0.01, "no live figures in the panel")
         # A bake from the window runs modal (progress, Esc cancels) and ends with the file.
         state["bake"] = os.path.join(OUT, "forearm.pc2")
+        # The bake has ended when its modal handler returns anything but
+        # RUNNING_MODAL / PASS_THROUGH (finished, failed or cancelled): wait
+        # for that, not for a time.
+        from skinkit.blender import operators
+        modal = operators.SKINKIT_OT_bake.modal
+
+        def recording_modal(self, context, event):
+            result = modal(self, context, event)
+            if not result & {'RUNNING_MODAL', 'PASS_THROUGH'}:
+                state["ended"] = result
+            return result
+        operators.SKINKIT_OT_bake.modal = recording_modal
         area = view3d()
         with bpy.context.temp_override(window=win, area=area, screen=win.screen, object=obj,
                                        active_object=obj, selected_objects=[obj]):
             result = bpy.ops.skinkit.bake(filepath=state["bake"])
         check(result == {'RUNNING_MODAL'}, "the bake did not run modal in the window: %r" % result)
-        state["waits"] = 0
-        return 0.2
+        return 0.2 if result == {'RUNNING_MODAL'} else None
     if n >= 6:
-        if not os.path.exists(state["bake"]) and state["waits"] < 50:
-            state["waits"] += 1
-            return 0.2
+        if "ended" not in state:
+            return 0.2  # ctest's TIMEOUT is the only clock
+        check(state["ended"] == {'FINISHED'}, "the modal bake ended with %r" % state["ended"])
         check(os.path.exists(state["bake"]), "the modal bake wrote no file")
         check(not [f for f in os.listdir(OUT) if ".part" in f], "a partial file was left")
     return None
