@@ -413,9 +413,12 @@ def run(namespace):
         print("FAIL before the first test: printed\n" + "\n---\n".join(before))
     for name, fn in tests:
         start = len(_log)
+        skip_reason = None
         try:
             try:
                 fn()
+            except Skipped as e:
+                skip_reason = str(e)
             finally:
                 for stream in (sys.stdout, sys.stderr):
                     stream.flush()
@@ -425,11 +428,12 @@ def run(namespace):
             if problems:
                 raise AssertionError("printed during the test (an error was swallowed):\n"
                                      + "\n---\n".join(problems))
-            print("PASS %s" % name)
-            passed += 1
-        except Skipped as e:
-            skipped.append(name)
-            print("SKIP %s: %s" % (name, e))
+            if skip_reason is not None:
+                skipped.append(name)
+                print("SKIP %s: %s" % (name, skip_reason))
+            else:
+                print("PASS %s" % name)
+                passed += 1
         except Exception:
             failed.append(name)
             print("FAIL %s" % name)

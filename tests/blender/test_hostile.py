@@ -263,6 +263,29 @@ def test_unbind_after_the_armature_modifier_or_the_node_group_was_deleted():
     assert [m.type for m in obj.modifiers] == ['ARMATURE'] and obj.modifiers[0].show_viewport
 
 
+def test_an_unexpected_error_in_the_handler_is_contained_and_reported():
+    """The safety net itself: an exception SkinKit did not foresee, inside
+    the frame-change handler, never reaches Blender; it prints its
+    traceback, the status says "internal error", the mesh shows its rest
+    shape, and the next good frame heals it."""
+    obj, _, rest, _ = bound_tube()
+    original = runtime._deform
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("provoked by the test")
+    runtime._deform = broken
+    try:
+        with harness.expect_traceback("ZeroDivisionError: provoked by the test"):
+            bpy.context.scene.frame_set(7)
+        harness.assert_status(obj, "SkinKit internal error on 'Tube': provoked by the test")
+        np.testing.assert_allclose(harness.evaluated_positions(obj), rest, atol=1e-6)
+    finally:
+        runtime._deform = original
+    bpy.context.scene.frame_set(8)
+    assert runtime.status(obj) == ""
+    assert_matches_blender(obj)
+
+
 # --- the mesh changes after binding --------------------------------------------
 
 def test_vertices_added_after_bind():
