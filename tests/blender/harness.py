@@ -15,7 +15,6 @@ tests/blender/run_blender_test.sh checks the whole output once more."""
 
 import contextlib
 import os
-import re
 import sys
 import tempfile
 import traceback
@@ -96,23 +95,11 @@ def skip(reason):
 
 
 def assert_status(obj, expected):
-    """obj's status is exactly expected: a string, or a compiled regular
-    expression the whole message must match (for names and counts)."""
+    """obj's status is expected, word for word (a fragment such as 'Lower'
+    would also be found in an internal error about a KeyError('Lower'))."""
     from skinkit.blender import runtime
     message = runtime.status(obj)
-    if isinstance(expected, str):
-        assert message == expected, "status:\n  got      %r\n  expected %r" % (message, expected)
-    else:
-        assert expected.fullmatch(message), \
-            "status:\n  got      %r\n  expected %r" % (message, expected.pattern)
-
-
-def status_pattern(text, **fields):
-    """A regular expression for assert_status: text taken literally, except
-    each {name} in it, which matches fields[name] (a regex)."""
-    parts = re.split(r"\{(\w+)\}", text)
-    return re.compile("".join(re.escape(p) if i % 2 == 0 else "(?:%s)" % fields[p]
-                              for i, p in enumerate(parts)))
+    assert message == expected, "status:\n  got      %r\n  expected %r" % (message, expected)
 
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
