@@ -13,7 +13,7 @@ import harness  # noqa: E402
 
 from skinkit.blender import compat  # noqa: E402
 from skinkit.blender.data import stack  # noqa: E402
-from skinkit.blender.deformer import live as runtime  # noqa: E402
+from skinkit.blender.deformer import live  # noqa: E402
 
 
 def stack_state(obj):
@@ -124,12 +124,12 @@ def test_no_update_when_nothing_changed():
     scene = bpy.context.scene
     scene.frame_set(5)
     harness.evaluated_positions(obj)
-    cache = runtime._caches[obj.name]
+    cache = live._caches[obj.name]
     state = cache.last_state
     bpy.context.view_layer.update()
     harness.evaluated_positions(obj)  # our own write fed back into depsgraph_update_post
     assert cache.last_state is state, "an update with an unchanged pose must not deform again"
-    assert runtime._caches[obj.name] is cache, "the cache must survive frames"
+    assert live._caches[obj.name] is cache, "the cache must survive frames"
 
 
 def test_bind_refuses_without_armature_modifier_and_changes_nothing():

@@ -13,7 +13,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender.deformer import live as runtime  # noqa: E402
+from skinkit.blender.deformer import live  # noqa: E402
 
 
 def bound_tube(frame=18):
@@ -26,7 +26,7 @@ def bound_tube(frame=18):
 
 def assert_matches_blender(obj):
     got = harness.evaluated_positions(obj)
-    assert runtime.status(obj) == "", runtime.status(obj)
+    assert live.status(obj) == "", live.status(obj)
     np.testing.assert_allclose(got, harness.armature_modifier_now(obj), atol=1e-5)
     return got
 
@@ -105,7 +105,8 @@ def test_deformer_removed_gives_a_message_and_rest():
     obj, _ = bound_tube()
     obj.modifiers.remove(obj.modifiers[obj.skinkit.deformer_modifier])
     bpy.context.scene.frame_set(10)
-    assert "removed or applied" in runtime.status(obj), runtime.status(obj)
+    harness.assert_status(obj, "SkinKit's modifier on 'Tube' was removed or applied. Unbind to "
+                               "restore the Armature modifier, or Rebind.")
     # The Armature modifier SkinKit keeps deforms nothing: the mesh is at rest.
     np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
                                atol=1e-6)
@@ -125,7 +126,7 @@ def test_mesh_shared_after_binding_deforms_each_object():
     bpy.context.view_layer.update()
     assert twin.skinkit.carrier != obj.skinkit.carrier  # it got its own
     for o in (obj, twin):
-        assert runtime.status(o) == "", runtime.status(o)
+        assert live.status(o) == "", live.status(o)
         np.testing.assert_allclose(harness.evaluated_positions(o), harness.armature_modifier_now(o),
                                    atol=1e-5)
 
@@ -136,7 +137,8 @@ def test_bone_rename_is_noticed_on_the_next_frames_too():
     bpy.context.view_layer.update()
     for f in (5, 6):
         bpy.context.scene.frame_set(f)  # frame changes alone do not heal it
-        assert "'Lower'" in runtime.status(obj)
+        harness.assert_status(obj, "Bone 'Lower' is missing from armature 'Armature' (renamed or "
+                                   "deleted). Press Rebind to bind the current bones, or undo.")
         np.testing.assert_allclose(harness.evaluated_positions(obj), harness.rest_positions(obj),
                                    atol=1e-6)
 

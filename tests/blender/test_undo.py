@@ -14,7 +14,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
-from skinkit.blender.deformer import live as runtime  # noqa: E402
+from skinkit.blender.deformer import live  # noqa: E402
 
 
 def as_a_click(operator, **props):
@@ -55,7 +55,7 @@ def assert_live(obj):
     scene = bpy.context.scene
     for frame in (7, 20):
         scene.frame_set(frame)
-        assert runtime.status(obj) == "", runtime.status(obj)
+        assert live.status(obj) == "", live.status(obj)
         truth = harness.armature_modifier_now(obj)
         np.testing.assert_allclose(harness.evaluated_positions(obj), truth, atol=1e-5)
 
@@ -97,7 +97,9 @@ def test_undo_and_redo_rebind_after_a_topology_change():
     obj = open_tube()
     harness.bind(obj)
     harness.edit_mesh(obj, lambda bm: bmesh.ops.delete(bm, geom=[bm.verts[0]], context='VERTS'))
-    assert "topology" in runtime.status(obj)
+    harness.assert_status(obj, "The mesh topology of 'Tube' changed after binding (bound to 514 "
+                               "vertices, it has 513 now). Press Rebind to bind the new mesh, or "
+                               "undo the edit.")
     obj = undo_redo_check("Tube", lambda: as_a_click(bpy.ops.skinkit.rebind))
     assert_live(obj)
 
