@@ -126,9 +126,11 @@ def test_bind_a_library_override_of_a_linked_character_is_refused():
     harness.link_into_new_file(["Tube", "Armature"])
     override = bpy.data.objects["Tube"].override_create(remap_local_usages=True)
     assert override is not None and override.override_library is not None
-    # The override's mesh stays linked, so it is refused as linked data.
+    # The override's mesh stays linked; SkinKit's settings on an override
+    # would not survive reopening the shot, so it says so instead of binding.
     assert override.data.library is not None
-    assert_refused_and_unchanged(override, "linked from a library")
+    assert_refused_and_unchanged(override, "is a library override, which SkinKit does not "
+                                           "support yet")
 
 
 def test_bind_a_linked_mesh_is_refused_and_a_linked_armature_works():

@@ -59,7 +59,8 @@ def _effective_bones(obj):
 def _stack_problem(obj):
     """What is wrong with the modifiers a binding relies on, or ''."""
     s = obj.skinkit
-    if stack.deformer_modifier(obj) is None:
+    deformer = stack.deformer_modifier(obj)
+    if deformer is None or deformer.node_group is None:
         return ("SkinKit's modifier on '%s' was removed or applied. Unbind to restore the "
                 "Armature modifier, or Rebind." % obj.name)
     mod = stack.bound_armature_modifier(obj)
@@ -171,6 +172,7 @@ def _own_carrier(obj):
 
 _caches = {}    # object name -> _Cache
 _messages = {}  # object name -> last error text (absent when fine)
+_rested = {}    # object name -> what _to_rest last wrote, while an error lasts
 _pending_evaluation = set()  # objects whose cache needs an evaluation handlers cannot do
 
 
@@ -189,7 +191,7 @@ def status(obj):
 
 def clear():
     """Forgets every cache (after load, undo, unregister)."""
-    for name in set(_caches) | set(_messages):
+    for name in set(_caches) | set(_messages) | set(_rested):
         _forget_name(name)
 
 
@@ -210,6 +212,7 @@ def _forget_name(name):
     if cache is not None:
         cache.close()
     _messages.pop(name, None)
+    _rested.pop(name, None)
     for observer in hooks.frame_observers:
         observer.forget(name)
 
@@ -250,15 +253,32 @@ def _report(obj, message):
     _messages[obj.name] = message
 
 
-def _to_rest(obj, cache):
-    """Shows the geometry SkinKit's modifier receives, undeformed: the rest
-    shape after shape keys and the modifiers before. Writes only when the
-    carrier still holds positions, so that an error that persists does not
-    keep tagging updates."""
+def _to_rest(obj, cache, depsgraph):
+    """Shows obj undeformed: with a skin, its rest shape (after shape keys)
+    written into the carrier, absolute (the Armature modifier SkinKit keeps
+    still maps each vertex through the object transforms, which a zero scale
+    breaks); without one, the geometry SkinKit's modifier receives, passed
+    through. Writes only when what is shown would change, so that an error
+    that persists does not keep tagging updates."""
     if cache is not None:
         cache.last_state = None
     carrier = cache.carrier if cache is not None else None
-    stack.show_input(carrier or stack.carrier_of(stack.deformer_modifier(obj)))
+    carrier = carrier or stack.carrier_of(stack.deformer_modifier(obj))
+    if carrier is None or not compat.is_editable(carrier.data):
+        return  # (linked: Blender drops writes; it shows what was saved)
+    skin = cache.skin if cache is not None else None
+    if skin is None:
+        _rested.pop(obj.name, None)
+        stack.show_input(carrier)
+        return
+    keys = skin.shape.state(obj, depsgraph) if skin.shape is not None else None
+    key = (carrier.as_pointer(), len(carrier.data.vertices),
+           None if keys is None else (keys[0].tobytes(), keys[1]))
+    if _rested.get(obj.name) == key:
+        return
+    rest = skin.shape.rest(keys) if keys is not None else skin.rest
+    stack.write_positions(carrier, rest)
+    _rested[obj.name] = (carrier.as_pointer(), len(carrier.data.vertices), key[2])
 
 
 def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False, solved=None,
@@ -297,23 +317,23 @@ def update_object(obj, depsgraph, scene=None, structure=True, fast_read=False, s
                                                may_evaluate=may_evaluate or fast_read)
         if cache.failure:
             _report(obj, cache.failure)
-            _to_rest(obj, cache)
+            _to_rest(obj, cache, depsgraph)
             return
         _deform(obj, cache, depsgraph, scene or bpy.context.scene, structure, solved)
     except UserError as e:
         _report(obj, str(e))
-        _to_rest(obj, cache)
+        _to_rest(obj, cache, depsgraph)
         if cache is not None:
             cache.needs_check = True
     except ValueError as e:  # the native library refused this frame's input
         _report(obj, "Cannot deform '%s': %s" % (obj.name, e))
-        _to_rest(obj, cache)
+        _to_rest(obj, cache, depsgraph)
     except Exception as e:  # a handler must never raise into Blender
         if obj.name not in _messages:
             traceback.print_exc()
         _report(obj, "SkinKit internal error on '%s': %s" % (obj.name, e))
         try:
-            _to_rest(obj, cache)
+            _to_rest(obj, cache, depsgraph)
         except Exception:
             traceback.print_exc()
 
@@ -352,6 +372,7 @@ def _deform(obj, cache, depsgraph, scene, structure, solved=None):
     for observer in hooks.frame_observers:
         observer.deformed(obj, skin, inputs, cache.out, mode)
     stack.write_positions(carrier, cache.out)
+    _rested.pop(obj.name, None)
     cache.last_state = state
     cache.needs_check = False
     _messages.pop(obj.name, None)
