@@ -209,6 +209,10 @@ def carrier_of(mod):
 
 def set_carrier(mod, carrier):
     mod[compat.group_input_identifier(mod.node_group, CARRIER_SOCKET)] = carrier
+    # Setting the input by its ID property runs no update: assigning the
+    # node group again makes Blender rebuild the modifier's relations, so it
+    # reads the new carrier from the next evaluation on.
+    mod.node_group = mod.node_group
 
 
 def new_carrier(owner):

@@ -164,7 +164,9 @@ def _own_carrier(obj):
             stack.set_carrier(stack.deformer_modifier(obj), copy)
             carrier = copy
         else:
-            carrier[stack.OWNER] = obj.name  # obj was renamed
+            carrier[stack.OWNER] = obj.name  # obj was renamed, or Blender duplicated the carrier
+    if carrier.data is not None and carrier.data.users > 1:
+        carrier.data = carrier.data.copy()  # a duplicated carrier still shares its mesh
     if obj.skinkit.carrier != carrier:
         obj.skinkit.carrier = carrier
     return carrier
