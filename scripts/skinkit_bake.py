@@ -1,7 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Runs inside `blender -b FILE.blend --addons skinkit --python scripts/skinkit_bake.py -- ...`
 (scripts/skinkit-bake does that for one or many files). Bakes objects of
-the open file to PC2 or MDD caches, or one chunk of the frames for a farm.
+the open file to PC2 or MDD caches, or one chunk of the frames for a farm;
+`-- --merge OUT [--merge OUT2 ...]` (no file needed) joins the chunks of
+each OUT instead. Started without `--addons skinkit` (as a farm's Blender
+is), it enables the add-on from this checkout's build/addons.
 
 Exit codes: 0 done; 2 bad arguments; 3 nothing to bake or a bake error.
 """
@@ -30,7 +33,40 @@ def parse(argv):
                    help="refine the skinned cage with OpenSubdiv this many levels")
     p.add_argument("--chunk", help="i/n: bake only the i-th of n frame chunks (for a farm); "
                                    "then merge with skinkit-bake --merge")
+    p.add_argument("--merge", action="append", default=[], metavar="OUT",
+                   help="join OUT.chunk-*-of-* into OUT (repeat); nothing is baked")
     return p.parse_args(argv)
+
+
+def enable_addon():
+    """A farm's Blender runs this script without --addons skinkit: enable the
+    add-on from the build/addons folder of the checkout this script is in."""
+    if "skinkit" in bpy.context.preferences.addons:
+        return
+    import addon_utils
+    addons = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                          "build", "addons")
+    if not os.path.isdir(os.path.join(addons, "skinkit")):
+        print("skinkit-bake: the add-on is not enabled and %s has no skinkit "
+              "(build the checkout with scripts/setup.sh)" % addons, file=sys.stderr)
+        sys.exit(3)
+    if addons not in sys.path:
+        sys.path.insert(0, addons)
+    addon_utils.enable("skinkit", default_set=True)
+    if "skinkit" not in bpy.context.preferences.addons:
+        print("skinkit-bake: could not enable the add-on from %s" % addons, file=sys.stderr)
+        sys.exit(3)
+
+
+def merge(outs):
+    from skinkit.core import point_cache
+    for out in outs:
+        try:
+            count = point_cache.merge_chunks(out)
+        except (ValueError, OSError) as e:
+            print("skinkit-bake: %s" % e, file=sys.stderr)
+            sys.exit(3)
+        print("skinkit-bake: merged %d chunks into %s" % (count, out))
 
 
 def main():
@@ -39,6 +75,10 @@ def main():
         args = parse(argv)
     except SystemExit as e:
         sys.exit(2 if e.code else 0)
+    enable_addon()
+    if args.merge:
+        merge(args.merge)
+        return
     from skinkit.blender import bake
     from skinkit.blender.source import BindError
     scene = bpy.context.scene

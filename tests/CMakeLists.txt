@@ -84,3 +84,13 @@ if(SKINKIT_XVFB_RUN)
 else()
   message(STATUS "xvfb-run not found: UI tests not registered")
 endif()
+
+# The Flamenco job type on a real Flamenco Manager and Worker on 127.0.0.1
+# (tests/farm/test_flamenco.py): skipped, with the reason, where the Flamenco
+# binaries are absent (SKINKIT_FLAMENCO_DIR, default ../shared/tools/flamenco
+# next to the checkout).
+add_test(NAME farm_flamenco
+  COMMAND ${SKINKIT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_flamenco.py
+  WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(farm_flamenco PROPERTIES LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 900
+  ENVIRONMENT "BLENDER=${SKINKIT_BLENDER};PYTHONDONTWRITEBYTECODE=1")

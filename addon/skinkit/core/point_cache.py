@@ -6,6 +6,8 @@ float32 start frame, float32 sample rate, int32 samples; then samples x
 points x float32[3].
 """
 
+import glob
+import os
 import struct
 
 import numpy as np
@@ -143,3 +145,21 @@ def merge(fmt, paths, out, fps=24.0):
                     w.write(frame)
         return
     raise ValueError("format: expected 'PC2' or 'MDD', got %r" % fmt)
+
+
+def merge_chunks(out):
+    """Joins the farm chunks OUT.chunk-I-of-N (all N of them) into OUT,
+    written under a temporary name and renamed when complete, then deletes
+    the chunks; returns N. Raises ValueError naming what is missing."""
+    chunks = sorted(glob.glob(glob.escape(out) + ".chunk-*-of-*"))
+    if not chunks:
+        raise ValueError("no chunks for %s" % out)
+    count = int(chunks[0].rsplit("-of-", 1)[1])
+    if len(chunks) != count:
+        raise ValueError("%d of %d chunks of %s are there" % (len(chunks), count, out))
+    fmt = "MDD" if out.lower().endswith(".mdd") else "PC2"
+    merge(fmt, chunks, out + ".part")
+    os.replace(out + ".part", out)
+    for c in chunks:
+        os.remove(c)
+    return count
