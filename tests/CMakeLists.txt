@@ -90,7 +90,7 @@ endif()
 # binaries are absent (SKINKIT_FLAMENCO_DIR, default ../shared/tools/flamenco
 # next to the checkout).
 add_test(NAME farm_flamenco
-  COMMAND ${SKINKIT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_flamenco.py
+  COMMAND ${SKINKIT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/farm/test_flamenco.py ${CMAKE_BINARY_DIR}
   WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(farm_flamenco PROPERTIES LABELS farm SKIP_RETURN_CODE 77 TIMEOUT 900
   ENVIRONMENT "BLENDER=${SKINKIT_BLENDER};PYTHONDONTWRITEBYTECODE=1")

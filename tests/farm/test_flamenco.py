@@ -3,7 +3,7 @@
 Manager and Worker, both on 127.0.0.1 (configs, SQLite database and shared
 storage in a temporary folder, no discovery).
 
-usage: python3 tests/farm/test_flamenco.py  (ctest -L farm runs it)
+usage: python3 tests/farm/test_flamenco.py [BUILD_DIR]  (ctest -L farm runs it)
 The binaries (flamenco-manager, flamenco-worker) are looked for in
 $SKINKIT_FLAMENCO_DIR, default ../shared/tools/flamenco next to the repository
 root, in that folder or a version folder inside it; without them the test is
@@ -31,6 +31,7 @@ import tempfile
 import time
 import urllib.error
 import urllib.request
+import zipfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.realpath(os.path.dirname(os.path.dirname(HERE)))
@@ -39,6 +40,7 @@ JOB_TYPE_JS = os.path.join(ROOT, "farm", "flamenco", "skinkit_bake.js")
 BLENDER = os.environ.get("BLENDER", "blender")
 SKIP = 77
 JOB_TIMEOUT = 300   # seconds a job may take before the test gives up on it
+TEST_TIMEOUT = 700  # seconds for the whole test (ctest's TIMEOUT is 900)
 START_TIMEOUT = 60  # seconds for the Manager to answer and the Worker to wake
 
 
@@ -200,14 +202,13 @@ variables:
         return self.request("POST", "/api/v3/jobs", job)
 
     def wait(self, job_id, statuses):
-        deadline = time.monotonic() + JOB_TIMEOUT
+        deadline = min(time.monotonic() + JOB_TIMEOUT, T0 + TEST_TIMEOUT)
         while True:
             job = self.get("/api/v3/jobs/%s" % job_id)
             if job["status"] in statuses:
                 return job
             if time.monotonic() > deadline:
-                raise AssertionError("job %s still %s after %d s" % (job_id, job["status"],
-                                                                     JOB_TIMEOUT))
+                raise AssertionError("job %s still %s, giving up" % (job_id, job["status"]))
             if any(p.poll() is not None for p in self.procs):
                 raise AssertionError("the Manager or the Worker exited")
             time.sleep(0.5)
@@ -256,6 +257,40 @@ def check_job_type(farm, job_type):
         set(keys), keys
 
 
+def addon_python(build):
+    """The Python of a Blender-as-a-module environment in build/bpy/VERSION
+    (scripts/setup.sh --with-bpy): official Blender, with the urllib3 the
+    Flamenco add-on needs (Debian's Blender 3.4 has none); None if none."""
+    for d in sorted(glob.glob(os.path.join(os.path.abspath(build), "bpy", "*"))):
+        python = os.path.join(d, "bin", "python")
+        if os.access(python, os.X_OK) and not os.path.exists(os.path.join(d, "SKIPPED")):
+            return python
+    return None
+
+
+def submit_with_addon(farm, python, shot, name, chunks, objects):
+    """The Flamenco add-on the Manager serves, in official Blender, submits
+    the job (tests/farm/submit_with_addon.py); returns the job."""
+    home = os.path.join(farm.folder, "addon-home")
+    scripts = os.path.join(home, "scripts")
+    with urllib.request.urlopen(farm.url + "/flamenco-addon.zip", timeout=30) as r:
+        with open(os.path.join(farm.folder, "flamenco-addon.zip"), "wb") as f:
+            f.write(r.read())
+    with zipfile.ZipFile(os.path.join(farm.folder, "flamenco-addon.zip")) as z:
+        z.extractall(os.path.join(scripts, "addons"))
+    env = dict(os.environ, HOME=home, BLENDER_USER_SCRIPTS=scripts,
+               BLENDER_USER_RESOURCES=os.path.join(home, "resources"))
+    r = subprocess.run([python, os.path.join(ROOT, "tests", "blender", "bpy_runner.py"),
+                        "--file", shot, os.path.join(HERE, "submit_with_addon.py"), "--",
+                        farm.url, name, str(chunks)] + objects,
+                       capture_output=True, text=True, timeout=300, env=env)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    panel = json.loads(out.split("panel settings: ", 1)[1].split("\n", 1)[0])
+    job_id = out.split("submitted job ", 1)[1].split()[0]
+    return farm.get("/api/v3/jobs/%s" % job_id), panel
+
+
 def single_process_bake(shot, out_dir, fmt, objects, subdivide):
     os.makedirs(out_dir, exist_ok=True)
     cmd = [os.path.join(ROOT, "scripts", "skinkit-bake"), shot, "--frames", "1-24",
@@ -298,17 +333,34 @@ def run(farm):
     out_mdd = os.path.join(farm.shots, "caches-mdd")
     blocker = os.path.join(out_mdd, "shot_Messy.mdd.chunk-002-of-002")
     os.makedirs(os.path.join(blocker, "in-the-way"))
-    mdd = farm.submit("mdd", settings(farm, "mdd", out_mdd, objects, 2, subdivide=1), etag, 70)
-    # b. PC2, three objects, three chunks.
-    out_pc2 = os.path.join(farm.shots, "caches-pc2")
-    pc2 = farm.submit("pc2", settings(farm, "pc2", out_pc2, objects, 3), etag, 60)
+    mdd = farm.submit("mdd", settings(farm, "mdd", out_mdd, objects, 2, subdivide=1), etag, 60)
+    # b. PC2, three objects, three chunks, submitted by Flamenco's add-on
+    #    (its eval settings: the selected meshes, the scene's frames, caches/
+    #    next to the .blend) where a Blender with urllib3 is there.
+    out_pc2 = os.path.join(farm.shots, "caches")
+    python = addon_python(os.getcwd() if len(sys.argv) < 2 else sys.argv[1])
+    if python:
+        pc2, panel = submit_with_addon(farm, python, shot, "pc2", 3, objects)
+        assert sorted(panel["objects"].split(",")) == sorted(objects), panel
+        assert panel["frames"] == "1-24" and panel["skinkit"] == "{skinkit}", panel
+        assert panel["output_dir"] == out_pc2, panel
+        assert (panel["method"], panel["format"], panel["chunks"], panel["subdivide"]) == \
+            ("OBJECT", "pc2", 4, 0), panel
+        assert sorted(pc2["settings"]["objects"].split(",")) == sorted(objects), pc2
+        say("PC2 job submitted by the Flamenco add-on in Blender %s" % python.split(os.sep)[-3])
+    else:
+        say("the Flamenco add-on's submission is not checked: no Blender as a module in "
+            "build/bpy (scripts/setup.sh --with-bpy)")
+        pc2 = farm.submit("pc2", settings(farm, "pc2", out_pc2, objects, 3), etag, 50)
+    assert pc2["priority"] == 50, pc2
     # c. No object of that name.
     out_missing = os.path.join(farm.shots, "caches-missing")
     missing = farm.submit("missing", settings(farm, "pc2", out_missing, ["Tube", "Nobody"], 2),
-                          etag, 50)
+                          etag, 40)
     # Two-way variables: the Manager stores the paths under them, for any platform.
     assert pc2["settings"]["blendfile"] == "{shots}/shot.blend", pc2["settings"]
-    assert pc2["settings"]["output_dir"] == "{shots}/caches-pc2", pc2["settings"]
+    assert pc2["settings"]["output_dir"] == "{shots}/caches", pc2["settings"]
+    assert pc2["settings"]["frames"] == "1-24", pc2["settings"]
     assert pc2["settings"]["skinkit"] == "{skinkit}", pc2["settings"]
     tasks = farm.tasks(pc2["id"])
     assert sorted(tasks) == ["bake-chunk-1-of-3", "bake-chunk-2-of-3", "bake-chunk-3-of-3",
@@ -395,6 +447,8 @@ def main():
               % (folder, ROOT))
         return 1
     farm = Farm(folder, manager_bin, worker_bin)
+    # A SIGTERM (ctest's timeout, Ctrl-C's cousin) still stops the farm below.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit("farm test: terminated"))
     ok = False
     try:
         run(farm)
