@@ -2,8 +2,8 @@
 """Runs inside `blender -b FILE.blend --addons skinkit --python scripts/skinkit_bake.py -- ...`
 (scripts/skinkit-bake does that for one or many files). Bakes objects of
 the open file to PC2 or MDD caches, or one chunk of the frames for a farm;
-`-- --merge OUT [--merge OUT2 ...]` (no file needed) joins the chunks of
-each OUT instead. Started without `--addons skinkit` (as a farm's Blender
+`-- --merge OUT [--merge OUT2 ...]` joins the chunks of each OUT instead
+(open the shot for its frame rate, which MDD's times need; else 24 fps). Started without `--addons skinkit` (as a farm's Blender
 is), it enables the add-on from this checkout's build/addons.
 
 Exit codes: 0 done; 2 bad arguments; 3 nothing to bake or a bake error.
@@ -60,9 +60,12 @@ def enable_addon():
 
 def merge(outs):
     from skinkit.core import point_cache
+    # MDD stores times: with the shot open, its frame rate, as the bake used.
+    scene = bpy.context.scene
+    fps = scene.render.fps / scene.render.fps_base if bpy.data.filepath else 24.0
     for out in outs:
         try:
-            count = point_cache.merge_chunks(out)
+            count = point_cache.merge_chunks(out, fps)
         except (ValueError, OSError) as e:
             print("skinkit-bake: %s" % e, file=sys.stderr)
             sys.exit(3)

@@ -70,14 +70,29 @@ function blenderCommand(blendfile, script, scriptArgs) {
   });
 }
 
+// A job submitted by command may leave out the settings that have a
+// default; a choice outside its list or a missing required setting is refused
+// (the Manager answers the submission with the message).
+function checkSettings(s) {
+  for (const setting of JOB_TYPE.settings) {
+    const value = s[setting.key];
+    if (value === undefined || value === null || value === "") {
+      if ("default" in setting) s[setting.key] = setting.default;
+      else if (setting.required) throw `${setting.key}: this setting is required`;
+    } else if (setting.choices && setting.choices.indexOf(value) < 0) {
+      throw `${setting.key}: one of ${setting.choices.join(", ")}, not "${value}"`;
+    }
+  }
+}
+
 function compileJob(job) {
   const s = job.settings;
+  checkSettings(s);
   const objects = s.objects.split(",").map((o) => o.trim()).filter((o) => o.length > 0);
   if (objects.length == 0) throw "objects: give at least one mesh";
   const [first, last] = frameRange(s.frames);
   const chunks = Math.min(Math.max(1, s.chunks), last - first + 1);
   const format = s.format;
-  if (format != "pc2" && format != "mdd") throw `format: pc2 or mdd, not "${format}"`;
   const script = path.join(s.skinkit, "scripts", "skinkit_bake.py");
   const args = ["--frames", `${first}-${last}`, "--format", format,
                 "--out", path.join(s.output_dir, `{blend}_{object}.${format}`)];
@@ -98,7 +113,8 @@ function compileJob(job) {
     merges.push("--merge", path.join(s.output_dir, `${blend}_${cleanName(o)}.${format}`));
   }
   const merge = author.Task("merge", "blender");
-  merge.addCommand(blenderCommand("", script, merges));
+  // The shot is opened for its frame rate (MDD stores times).
+  merge.addCommand(blenderCommand(s.blendfile, script, merges));
   for (const t of bakes) merge.addDependency(t);
   job.addTask(merge);
 }

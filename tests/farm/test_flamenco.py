@@ -257,6 +257,35 @@ def check_job_type(farm, job_type):
         set(keys), keys
 
 
+def check_refusals(farm, etag):
+    """POST /api/v3/jobs/check compiles a job without queueing it: settings
+    with a default may be left out; the job type's refusals come back as
+    HTTP 400 with its message."""
+    def check(changes, drop=()):
+        body = {"name": "check", "type": "skinkit-bake", "type_etag": etag, "priority": 50,
+                "submitter_platform": "linux",
+                "settings": {"blendfile": os.path.join(farm.shots, "shot.blend"),
+                             "objects": "Tube", "frames": "1-24",
+                             "output_dir": os.path.join(farm.shots, "check")}}
+        body["settings"].update(changes)
+        for k in drop:
+            del body["settings"][k]
+        try:
+            farm.request("POST", "/api/v3/jobs/check", body)
+            return 204, ""
+        except urllib.error.HTTPError as e:
+            return e.code, json.loads(e.read().decode())["message"]
+    def refused(changes, message, drop=()):
+        code, text = check(changes, drop)
+        # The Manager adds where in the script it was thrown.
+        assert code == 400 and text.startswith(message + " at "), (changes, code, text)
+    assert check({}) == (204, ""), check({})
+    refused({"frames": "1-10,20-30"}, 'frames: expected a range A-B, got "1-10,20-30"')
+    refused({"method": "XYZ"}, 'method: one of OBJECT, LBS, DQS, BLEND, COR, not "XYZ"')
+    refused({"objects": " , "}, "objects: give at least one mesh")
+    refused({}, "output_dir: this setting is required", drop=["output_dir"])
+
+
 def addon_python(build):
     """The Python of a Blender-as-a-module environment in build/bpy/VERSION
     (scripts/setup.sh --with-bpy): official Blender, with the urllib3 the
@@ -324,6 +353,7 @@ def run(farm):
     assert "skinkit-bake" in types, sorted(types)
     check_job_type(farm, types["skinkit-bake"])
     etag = types["skinkit-bake"]["etag"]
+    check_refusals(farm, etag)
 
     # Three jobs, submitted before the Worker starts so that it never waits
     # for work (an idle Worker asks again only after 20 s); the priorities

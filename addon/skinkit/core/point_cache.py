@@ -147,10 +147,11 @@ def merge(fmt, paths, out, fps=24.0):
     raise ValueError("format: expected 'PC2' or 'MDD', got %r" % fmt)
 
 
-def merge_chunks(out):
+def merge_chunks(out, fps=24.0):
     """Joins the farm chunks OUT.chunk-I-of-N (all N of them) into OUT,
     written under a temporary name and renamed when complete, then deletes
-    the chunks; returns N. Raises ValueError naming what is missing."""
+    the chunks; returns N. fps: the scene's, for MDD's times (each chunk's
+    start at 0). Raises ValueError naming what is missing."""
     chunks = sorted(glob.glob(glob.escape(out) + ".chunk-*-of-*"))
     if not chunks:
         raise ValueError("no chunks for %s" % out)
@@ -158,7 +159,7 @@ def merge_chunks(out):
     if len(chunks) != count:
         raise ValueError("%d of %d chunks of %s are there" % (len(chunks), count, out))
     fmt = "MDD" if out.lower().endswith(".mdd") else "PC2"
-    merge(fmt, chunks, out + ".part")
+    merge(fmt, chunks, out + ".part", fps)
     os.replace(out + ".part", out)
     for c in chunks:
         os.remove(c)
