@@ -90,8 +90,14 @@ function compileJob(job) {
   checkSettings(s);
   const objects = s.objects.split(",").map((o) => o.trim()).filter((o) => o.length > 0);
   if (objects.length == 0) throw "objects: give at least one mesh";
+  const files = {};
+  for (const o of objects) {
+    const file = cleanName(o);
+    if (file in files) throw `objects: "${files[file]}" and "${o}" would both be cached as ${file}`;
+    files[file] = o;
+  }
   const [first, last] = frameRange(s.frames);
-  const chunks = Math.min(Math.max(1, s.chunks), last - first + 1);
+  const chunks = Math.min(Math.max(1, Math.floor(s.chunks)), last - first + 1);
   const format = s.format;
   const script = path.join(s.skinkit, "scripts", "skinkit_bake.py");
   const args = ["--frames", `${first}-${last}`, "--format", format,

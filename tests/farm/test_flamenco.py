@@ -11,12 +11,16 @@ skipped (exit 77, the reason printed). BLENDER picks the Blender the worker
 runs (default: blender).
 
 Checks: the job type as the Manager serves it against the Manager's own
-OpenAPI rules; two-way variables in the stored job; merged caches of several
-objects byte-identical to a single-process bake (PC2, and MDD with
-subdivision); a failing chunk fails the job with SkinKit's message in its
-task log and leaves no merged file; requeueing the failed job runs only the
-failed chunks and then the merge. The Manager and Worker are stopped by their
-process ids whatever happens."""
+OpenAPI rules; jobs it refuses, with its messages; a job submitted by
+Flamenco's own Blender add-on (served by the Manager; run in official Blender
+as a module where build/bpy has one, else that job goes through the REST API
+too) and what its panel evaluated; two-way variables in the stored jobs;
+merged caches of three objects byte-identical to a single-process bake (PC2,
+and MDD with subdivision, of a 30 fps shot); a failing chunk (a missing
+object) fails the job with SkinKit's message in its task log and leaves no
+merged file; a chunk that cannot write its file fails its job, and requeueing
+the job reruns only that chunk and the merge. The Manager and Worker are
+stopped by their process ids whatever happens."""
 
 import filecmp
 import glob
@@ -283,6 +287,8 @@ def check_refusals(farm, etag):
     refused({"frames": "1-10,20-30"}, 'frames: expected a range A-B, got "1-10,20-30"')
     refused({"method": "XYZ"}, 'method: one of OBJECT, LBS, DQS, BLEND, COR, not "XYZ"')
     refused({"objects": " , "}, "objects: give at least one mesh")
+    refused({"objects": "Tube,Tube"}, 'objects: "Tube" and "Tube" would both be cached as Tube')
+    refused({"objects": "A.1, A_1"}, 'objects: "A.1" and "A_1" would both be cached as A_1')
     refused({}, "output_dir: this setting is required", drop=["output_dir"])
 
 
@@ -413,7 +419,9 @@ def run(farm):
     assert tasks["merge"]["status"] != "completed", tasks
     before = [n for n, t in tasks.items() if t["status"] == "completed"]
     log = farm.log(tasks["bake-chunk-2-of-2"]["id"])
-    assert "skinkit-bake: " in log and "shot_Messy.mdd.chunk-002-of-002" in log, log
+    assert "skinkit-bake: [Errno 21] Is a directory: " in log and \
+        "-> '%s'" % blocker in log, log
+    assert not glob.glob(os.path.join(out_mdd, "*.part*")), os.listdir(out_mdd)
     assert not glob.glob(os.path.join(out_mdd, "*.mdd")), os.listdir(out_mdd)
     shutil.rmtree(blocker)
     farm.request("POST", "/api/v3/jobs/%s/setstatus" % mdd["id"],
