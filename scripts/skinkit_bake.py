@@ -3,8 +3,9 @@
 (scripts/skinkit-bake does that for one or many files). Bakes objects of
 the open file to PC2 or MDD caches, or one chunk of the frames for a farm;
 `-- --merge OUT [--merge OUT2 ...]` joins the chunks of each OUT instead
-(open the shot for its frame rate, which MDD's times need; else 24 fps). Started without `--addons skinkit` (as a farm's Blender
-is), it enables the add-on from this checkout's build/addons.
+(open the shot for its frame rate, which MDD's times need; else 24 fps).
+Started without `--addons skinkit` (as a farm's Blender is), it enables the
+add-on from this checkout's build/addons.
 
 Exit codes: 0 done; 2 bad arguments; 3 nothing to bake or a bake error.
 """

@@ -151,7 +151,8 @@ def merge_chunks(out, fps=24.0):
     """Joins the farm chunks OUT.chunk-I-of-N (all N of them) into OUT,
     written under a temporary name and renamed when complete, then deletes
     the chunks; returns N. fps: the scene's, for MDD's times (each chunk's
-    start at 0). Raises ValueError naming what is missing."""
+    start at 0). Raises ValueError naming what is missing; a failed merge
+    leaves no file."""
     chunks = sorted(glob.glob(glob.escape(out) + ".chunk-*-of-*"))
     if not chunks:
         raise ValueError("no chunks for %s" % out)
@@ -159,8 +160,13 @@ def merge_chunks(out, fps=24.0):
     if len(chunks) != count:
         raise ValueError("%d of %d chunks of %s are there" % (len(chunks), count, out))
     fmt = "MDD" if out.lower().endswith(".mdd") else "PC2"
-    merge(fmt, chunks, out + ".part", fps)
-    os.replace(out + ".part", out)
+    try:
+        merge(fmt, chunks, out + ".part", fps)
+        os.replace(out + ".part", out)
+    except BaseException:
+        if os.path.exists(out + ".part"):
+            os.remove(out + ".part")
+        raise
     for c in chunks:
         os.remove(c)
     return count
