@@ -14,7 +14,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 # Pages that other work in progress adds; a link to one of them is accepted
 # while it is absent. Once a page exists it is checked like any other.
-PENDING = {"docs/farm.md", "docs/performance.md"}
+PENDING = {"docs/performance.md"}
 
 _FENCE = re.compile(r"^(```|~~~)")
 _CODE_SPAN = re.compile(r"`+[^`]*`+")
@@ -106,7 +106,7 @@ def test_the_checker_finds_broken_links(tmp_path, monkeypatch):
         "```\n[fenced](missing.md)\n```\n"
         "# Top\n"
         "[missing](docs/b.md) [bad anchor](docs/a.md#nope) [outside](../x.md)\n"
-        "![image](docs/missing.png) [pending](docs/farm.md)\n",
+        "![image](docs/missing.png) [pending](docs/performance.md)\n",
         encoding="utf-8")
     problems = broken_links(page)
     assert [p.split(": ", 1)[1] for p in problems] == [
