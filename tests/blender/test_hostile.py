@@ -121,16 +121,29 @@ def test_bind_refuses_armature_modifier_settings_it_cannot_follow():
     harness.assert_exact_round_trip(obj)
 
 
-def test_bind_a_library_override_of_a_linked_character_is_refused():
+def test_a_library_override_of_a_linked_character_binds_and_deforms_in_the_shot():
     harness.open_fixture("01_bend_tube")
     harness.link_into_new_file(["Tube", "Armature"])
     override = bpy.data.objects["Tube"].override_create(remap_local_usages=True)
     assert override is not None and override.override_library is not None
-    # The override's mesh stays linked; SkinKit's settings on an override
-    # would not survive reopening the shot, so it says so instead of binding.
-    assert override.data.library is not None
-    assert_refused_and_unchanged(override, "is a library override, which SkinKit does not "
-                                           "support yet")
+    # The override's mesh stays linked: SkinKit deforms through its own local
+    # carrier and never writes the linked mesh.
+    mesh = override.data
+    assert mesh.library is not None
+    attributes = sorted(a.name for a in mesh.attributes)
+    rest = harness.rest_positions(override)
+    assert harness.bind(override) == {'FINISHED'}
+    assert override.skinkit.carrier.library is None
+    for frame in (12, 20):
+        bpy.context.scene.frame_set(frame)
+        assert live.status(override) == ""
+        posed = harness.evaluated_positions(override)
+        np.testing.assert_allclose(posed, harness.armature_modifier_now(override), atol=1e-5)
+        assert np.abs(posed - rest).max() > 0.3
+    assert sorted(a.name for a in mesh.attributes) == attributes
+    np.testing.assert_array_equal(harness.rest_positions(override), rest)
+    reopened = harness.assert_exact_round_trip(override, frame=20)
+    assert reopened.skinkit.bound and reopened.override_library is not None
 
 
 def test_bind_a_linked_mesh_is_refused_and_a_linked_armature_works():

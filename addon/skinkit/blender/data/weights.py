@@ -144,7 +144,10 @@ def _by_nodes(obj, names):
 
 def _read(obj, names, by_nodes):
     _group_indices(obj, names)  # a missing group: the same error from either reader
-    if by_nodes and _nodes_can_read(obj.data, names):
+    # The node reader evaluates the mesh once per 8-64 groups: for thousands
+    # of groups (a huge rig) the loop, whose cost is the weights themselves,
+    # is faster.
+    if by_nodes and len(names) <= 4 * 64 and _nodes_can_read(obj.data, names):
         try:
             return _by_nodes(obj, names)
         except Exception as e:  # any surprise in the node path: the loop is always right

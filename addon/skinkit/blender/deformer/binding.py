@@ -60,9 +60,6 @@ def plan(obj, rebinding=False):
     if obj.library is not None:
         raise UserError("'%s' is linked from a library file; bind it in its own file, or make "
                         "a library override of it here (Object > Library Override)" % obj.name)
-    if getattr(obj, "override_library", None) is not None:
-        raise UserError("'%s' is a library override, which SkinKit does not support yet; bind "
-                        "it in its own file" % obj.name)
     if obj.mode != 'OBJECT':
         raise UserError("Bind in Object Mode")
     mesh = obj.data

@@ -2,8 +2,27 @@
 """Per-object settings, saved with the .blend: Object.skinkit."""
 
 import bpy
-from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
-                       FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
+
+
+def _overridable(define, flags=frozenset({'LIBRARY_OVERRIDABLE'})):
+    """bpy.props' define, with the settings overridable: a library override
+    of a character (its object local in the shot, its mesh linked) keeps its
+    binding in the shot file."""
+    def make(*args, **kwargs):
+        kwargs.setdefault("override", set(flags))
+        return define(*args, **kwargs)
+    return make
+
+
+BoolProperty = _overridable(bpy.props.BoolProperty)
+CollectionProperty = _overridable(bpy.props.CollectionProperty,
+                                  frozenset({'LIBRARY_OVERRIDABLE', 'USE_INSERTION'}))
+EnumProperty = _overridable(bpy.props.EnumProperty)
+FloatProperty = _overridable(bpy.props.FloatProperty)
+FloatVectorProperty = _overridable(bpy.props.FloatVectorProperty)
+IntProperty = _overridable(bpy.props.IntProperty)
+PointerProperty = _overridable(bpy.props.PointerProperty)
+StringProperty = _overridable(bpy.props.StringProperty)
 
 from ..deformer import handlers, live
 from ..features.compare import compare
