@@ -10,6 +10,16 @@
            deviation from the artist-weighted animation (fraction of the bbox diagonal)
            with Blender's and SkinKit's weights, and the weights' Dirichlet energy.
 --speed    tubes of N vertices around a chain of 19 bones: seconds for each.
+--characters [FILE[:LEVELS] ...]
+           real characters with artist weights (glTF; default: the open-licensed ones in
+           blend_fixtures/sources, each as shipped and subdivided): range-of-motion deviation
+           from the artist-weighted mesh (every deform bone turned 35 deg about its X and
+           its Z axis in turn, children following; per vertex and pose |auto - artist| /
+           bbox diagonal; mean, p99, and the worst region: the artist's dominant bone whose
+           vertices deviate most), for Blender's bone heat (as it writes, and cut to the same
+           influence limit) and SkinKit (defaults, and --influences), with the time of each
+           whole operator (Ctrl+P > With Automatic Weights; skinkit.auto_weights: read,
+           solve, write groups).
 The functions are also used by tests/blender/test_auto_weights.py.
 """
 
@@ -165,12 +175,203 @@ def speed(sizes):
     return rows
 
 
+SOURCES = os.path.join(ROOT, "blend_fixtures", "sources")
+CHARACTERS = ("CesiumMan.glb:0", "CesiumMan.glb:2", "Fox.glb:0", "Fox.glb:2",
+              "RiggedFigure.gltf:0")
+
+
+def _numpy_aliases():
+    """Blender 3.4's glTF importer uses np.bool and friends (gone in numpy 1.24)."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name, value in (("bool", bool), ("int", int), ("float", float), ("object", object),
+                            ("str", str)):
+            if not hasattr(np, name):
+                setattr(np, name, value)
+
+
+def _clear_file():
+    for c in (bpy.data.objects, bpy.data.meshes, bpy.data.armatures, bpy.data.actions,
+              bpy.data.materials, bpy.data.images, bpy.data.collections):
+        for item in list(c):
+            c.remove(item)
+
+
+def load_character(path, levels=0):
+    """Imports a skinned glTF into an emptied file: (mesh object, armature object).
+    Several skinned meshes of one armature are joined; levels > 0 applies a
+    Catmull-Clark subdivision first (the artist's weights interpolated with it)."""
+    _clear_file()
+    _numpy_aliases()
+    if not hasattr(bpy.ops.import_scene, "gltf"):
+        import addon_utils
+        addon_utils.enable("io_scene_gltf2", default_set=True)
+    if "FINISHED" not in bpy.ops.import_scene.gltf(filepath=path):
+        raise RuntimeError("glTF import failed: " + path)
+    skinned = [o for o in bpy.data.objects if o.type == 'MESH'
+               and any(m.type == 'ARMATURE' and m.object for m in o.modifiers)]
+    rig = next(m.object for m in skinned[0].modifiers if m.type == 'ARMATURE')
+    skinned = [o for o in skinned if any(m.type == 'ARMATURE' and m.object == rig
+                                         for m in o.modifiers)]
+    for o in bpy.context.view_layer.objects:
+        o.select_set(o in skinned)
+    bpy.context.view_layer.objects.active = obj = skinned[0]
+    if len(skinned) > 1:
+        bpy.ops.object.join()
+    if rig.animation_data is not None:
+        rig.animation_data_clear()
+    if levels:
+        # Welded first (glTF splits every UV seam and hard edge): subdividing the
+        # split pieces would shrink each one alone, opening the surface.
+        import bmesh
+        bm = bmesh.new()
+        bm.from_mesh(obj.data)
+        size = max(obj.dimensions) or 1.0
+        bmesh.ops.remove_doubles(bm, verts=bm.verts, dist=1e-6 * size)
+        bm.to_mesh(obj.data)
+        bm.free()
+        mod = obj.modifiers.new("Subdivision", 'SUBSURF')
+        mod.levels = levels
+        mod.render_levels = levels
+        while obj.modifiers[0] != mod:
+            bpy.ops.object.modifier_move_up(modifier=mod.name)
+        bpy.ops.object.modifier_apply(modifier=mod.name)
+    return obj, rig
+
+
+def dense_weights_fast(obj, bone_names):
+    """dense_weights, one pass over the vertices."""
+    column = {g.index: bone_names.index(g.name) for g in obj.vertex_groups if g.name in bone_names}
+    out = np.zeros((len(obj.data.vertices), len(bone_names)))
+    for v in obj.data.vertices:
+        row = out[v.index]
+        for g in v.groups:
+            c = column.get(g.group)
+            if c is not None:
+                row[c] = g.weight
+    return out
+
+
+def top_k(dense, k):
+    """The k heaviest weights of each vertex, the rest dropped (Blender's Limit Total)."""
+    if dense.shape[1] <= k:
+        return dense.copy()
+    cut = np.sort(dense, axis=1)[:, -k][:, None]
+    out = np.where(dense >= cut, dense, 0.0)
+    # ties at the cut could keep more than k: keep the first k of them
+    order = np.argsort(-out, axis=1, kind="stable")[:, k:]
+    np.put_along_axis(out, order, 0.0, 1)
+    return out
+
+
+def rom_pose_matrices(rig, bone_names, angle=35.0):
+    """[(bone, axis, (B,4,4) skinning matrices in armature space)] for each deform
+    bone turned by angle about its own X, then Z (one bone at a time)."""
+    from mathutils import Quaternion
+    poses = []
+    pbones = rig.pose.bones
+    for pb in pbones:
+        pb.rotation_mode = 'QUATERNION'
+    inv_rest = [np.linalg.inv(np.array(rig.data.bones[n].matrix_local)) for n in bone_names]
+    for name in bone_names:
+        for axis in ((1, 0, 0), (0, 0, 1)):
+            for pb in pbones:
+                pb.rotation_quaternion = (1, 0, 0, 0)
+                pb.location = (0, 0, 0)
+                pb.scale = (1, 1, 1)
+            pbones[name].rotation_quaternion = Quaternion(axis, np.radians(angle))
+            bpy.context.view_layer.update()
+            mats = np.array([np.array(pbones[n].matrix) @ inv_rest[i]
+                             for i, n in enumerate(bone_names)])
+            poses.append((name, "XZ"[axis[2]], mats))
+    for pb in pbones:
+        pb.rotation_quaternion = (1, 0, 0, 0)
+    bpy.context.view_layer.update()
+    return poses
+
+
+def lbs(rest, weights, mats):
+    """Blender's Armature modifier (LBS): co + sum w (B co - co) / W where W > 1e-4."""
+    total = weights.sum(1)
+    moved = [j for j in range(len(mats)) if not np.allclose(mats[j], np.eye(4), atol=1e-9)]
+    d = np.zeros_like(rest)
+    for j in moved:
+        w = weights[:, j]
+        rows = np.flatnonzero(w)
+        if len(rows):
+            d[rows] += w[rows, None] * (rest[rows] @ mats[j][:3, :3].T + mats[j][:3, 3] - rest[rows])
+    ok = total > 1e-4
+    out = rest.copy()
+    out[ok] += d[ok] / total[ok, None]
+    return out
+
+
+def rom_deviation(rest, diag, artist, weights, poses):
+    """(P,V) |auto - artist| / diag over the poses."""
+    return np.array([np.linalg.norm(lbs(rest, weights, m) - lbs(rest, artist, m), axis=1) / diag
+                     for _, _, m in poses])
+
+
+def character_case(path, levels=0, influences=(4, 8)):
+    """Rows (method, mean, p99, worst region, its mean, seconds) on one character."""
+    obj, rig = load_character(path, levels)
+    bones = [b.name for b in rig.data.bones if b.use_deform]
+    to_arm = np.linalg.inv(np.array(rig.matrix_world)) @ np.array(obj.matrix_world)
+    co = np.empty(len(obj.data.vertices) * 3)
+    obj.data.vertices.foreach_get("co", co)
+    rest = co.reshape(-1, 3) @ to_arm[:3, :3].T + to_arm[:3, 3]
+    diag = float(np.linalg.norm(rest.max(0) - rest.min(0)))
+    artist = dense_weights_fast(obj, bones)
+    dominant = np.argmax(artist, axis=1)
+    poses = rom_pose_matrices(rig, bones)
+    info = dict(name=os.path.basename(path), levels=levels, vertices=len(rest), bones=len(bones),
+                poses=len(poses))
+    results = []
+
+    def add(method, weights, seconds):
+        dev = rom_deviation(rest, diag, artist, weights, poses)
+        per_vertex = dev.mean(0)
+        region = [(per_vertex[dominant == b].mean(), b) for b in np.unique(dominant)]
+        worst = max(region)
+        results.append((method, float(dev.mean()), float(np.percentile(dev, 99)),
+                        bones[worst[1]], float(worst[0]), seconds))
+
+    theirs = copy_of(obj)
+    clear_groups(theirs)
+    t_heat = blender_bone_heat(theirs, rig)
+    heat = dense_weights_fast(theirs, bones)
+    bpy.data.objects.remove(theirs)
+    add("bone heat", heat, t_heat)
+    for k in influences:
+        add("bone heat, top %d" % k, top_k(heat, k), t_heat)
+    for k in influences:
+        ours = copy_of(obj)
+        clear_groups(ours)
+        t_ours, result = skinkit_weights(ours, rig, max_influences=k)
+        assert result == {'FINISHED'}, result
+        add("SkinKit, %d" % k, dense_weights_fast(ours, bones), t_ours)
+        bpy.data.objects.remove(ours)
+    return info, results
+
+
+def characters(specs):
+    out = []
+    for spec in specs or CHARACTERS:
+        path, _, levels = spec.partition(":")
+        if not os.path.isabs(path) and not os.path.exists(path):
+            path = os.path.join(SOURCES, path)
+        out.append(character_case(path, int(levels or 0)))
+    return out
+
+
 def main():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     p = argparse.ArgumentParser(prog="auto_weights")
     p.add_argument("--corpus", action="store_true")
     p.add_argument("--quality", action="store_true")
     p.add_argument("--speed", type=int, nargs="*")
+    p.add_argument("--characters", nargs="*")
     args = p.parse_args(argv)
     print("Blender %s" % bpy.app.version_string)
     if args.corpus:
@@ -192,6 +393,19 @@ def main():
         print("|---|---|---|---|")
         for n, tb, ts in speed(args.speed):
             print("| %d | %.2f s | %.2f s | %.1fx |" % (n, tb, ts, tb / ts))
+
+    if args.characters is not None:
+        print("| character | vertices | bones | method | mean | p99 | worst region (mean) | seconds |"
+              " speed vs bone heat |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for info, rows in characters(args.characters):
+            label = info["name"] + (" subdivided x%d" % info["levels"] if info["levels"] else "")
+            t_heat = rows[0][5]
+            for method, mean, p99, region, region_mean, seconds in rows:
+                print("| %s | %d | %d | %s | %.4f | %.4f | %s (%.4f) | %.2f | %.1fx |" % (
+                    label, info["vertices"], info["bones"], method, mean, p99, region,
+                    region_mean, seconds, t_heat / seconds))
+            sys.stdout.flush()
 
 
 if __name__ == "__main__":

@@ -10,6 +10,9 @@
 #include <string>
 #include <unordered_map>
 #include <vector>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
@@ -184,6 +187,77 @@ struct Bvh {
   }
 };
 
+// Vertex normals from triangles whose winding is first made consistent across
+// each edge shared by two of them (a breadth-first walk per connected piece),
+// then per piece turned to face away from the bones (most of the surface has
+// its nearest bone inside): so a mesh with flipped or mixed-up faces gets the
+// normals of its shape, not of its winding.
+std::vector<Vec3> oriented_normals(const std::vector<Vec3>& p,
+                                   const std::vector<std::array<int32_t, 3>>& tris,
+                                   const std::vector<int32_t>& component, int32_t components,
+                                   const std::vector<Vec3>& to_bone) {
+  const size_t nt = tris.size();
+  struct Half {
+    int64_t key;
+    int32_t tri;
+    int8_t forward;  // the edge runs from its lower to its higher vertex in this triangle
+  };
+  std::vector<Half> halves;
+  halves.reserve(3 * nt);
+  for (size_t t = 0; t < nt; ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int32_t a = tris[t][c], b = tris[t][(c + 1) % 3];
+      const int64_t lo = std::min(a, b), hi = std::max(a, b);
+      halves.push_back({(lo << 32) | hi, static_cast<int32_t>(t), static_cast<int8_t>(a < b)});
+    }
+  std::sort(halves.begin(), halves.end(),
+            [](const Half& x, const Half& y) { return x.key < y.key || (x.key == y.key && x.tri < y.tri); });
+  // Neighbours across edges: each half linked to the first one of its edge.
+  std::vector<std::vector<std::pair<int32_t, int8_t>>> next(nt);  // (triangle, same direction)
+  for (size_t i = 0; i < halves.size();) {
+    size_t j = i + 1;
+    while (j < halves.size() && halves[j].key == halves[i].key) ++j;
+    for (size_t k = i + 1; k < j; ++k) {
+      const int8_t same = halves[k].forward == halves[i].forward;
+      next[halves[i].tri].push_back({halves[k].tri, same});
+      next[halves[k].tri].push_back({halves[i].tri, same});
+    }
+    i = j;
+  }
+  std::vector<int8_t> flip(nt, -1);
+  std::vector<int32_t> queue;
+  for (size_t seed = 0; seed < nt; ++seed) {
+    if (flip[seed] >= 0) continue;
+    flip[seed] = 0;
+    queue.assign(1, static_cast<int32_t>(seed));
+    for (size_t q = 0; q < queue.size(); ++q) {
+      const int32_t t = queue[q];
+      for (const auto& [u, same] : next[t]) {
+        if (flip[u] >= 0) continue;
+        // Consistent neighbours run a shared edge in opposite directions.
+        flip[u] = static_cast<int8_t>(flip[t] ^ same);
+        queue.push_back(u);
+      }
+    }
+  }
+  std::vector<Vec3> normals(p.size(), Vec3{0, 0, 0});
+  for (size_t t = 0; t < nt; ++t) {
+    const auto& tr = tris[t];
+    Vec3 fn = cross(sub(p[tr[1]], p[tr[0]]), sub(p[tr[2]], p[tr[0]]));  // area-weighted
+    if (flip[t]) fn = scale(fn, -1.0);
+    for (int c = 0; c < 3; ++c) normals[tr[c]] = add(normals[tr[c]], fn);
+  }
+  std::vector<double> facing(components, 0.0);
+  for (size_t v = 0; v < p.size(); ++v) facing[component[v]] += dot(normals[v], to_bone[v]);
+  for (size_t v = 0; v < p.size(); ++v) {
+    Vec3& nv = normals[v];
+    // to_bone points from the vertex to its nearest bone: inside, against the normal.
+    const double len = norm(nv);
+    nv = len > 0 ? scale(nv, (facing[component[v]] > 0 ? -1.0 : 1.0) / len) : Vec3{0, 0, 0};
+  }
+  return normals;
+}
+
 struct UnionFind {
   std::vector<int32_t> parent;
   explicit UnionFind(int32_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
@@ -197,7 +271,7 @@ struct UnionFind {
 // H = kHeat / d^2. With this system's scaling (cotangent weights halved,
 // barycentric vertex areas), 4 gives the balance of Blender's bone heat:
 // on a clean tube the weights then differ from Blender's by 0.002 on average.
-constexpr double kHeat = 4.0;
+constexpr double kHeat = 6.0;
 
 // Blender's trim of small weights (meshlaplacian.c): below kTrimEnd a
 // weight goes, up to kTrimStart it fades in, so tails do not reach far.
@@ -240,6 +314,14 @@ void validate(const AutoWeightsDesc& d, const int32_t* out_bones, const float* o
 AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bones,
                                        float* out_weights) {
   validate(d, out_bones, out_weights);
+  const bool prof = std::getenv("AW_PROF") != nullptr;
+  auto t_last = std::chrono::steady_clock::now();
+  auto lap = [&](const char* what) {
+    if (!prof) return;
+    auto now = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "  %-12s %.3f s\n", what, std::chrono::duration<double>(now - t_last).count());
+    t_last = now;
+  };
   AutoWeightsReport report;
   const int32_t nv = d.num_vertices, nb = d.num_bones, k = d.max_influences;
   if (nv == 0) return report;
@@ -286,6 +368,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   const int32_t n = static_cast<int32_t>(p.size());
   report.welded_vertices = nv - n;
 
+  lap("weld");
   // --- triangles, without degenerate ones ---------------------------------------
   std::vector<std::array<int32_t, 3>> tris;
   tris.reserve(d.num_triangles);
@@ -323,6 +406,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     report.components = static_cast<int32_t>(ids.size());
   }
 
+  lap("tris+comp");
   // --- nearest visible bone per vertex -----------------------------------------
   std::vector<Vec3> heads(nb), tails(nb);
   for (int32_t b = 0; b < nb; ++b) {
@@ -331,26 +415,69 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   }
   Bvh bvh;
   if (d.visibility) bvh.build(p, tris);
-  std::vector<double> heat(n, 0.0);    // H: 1/d^2 to the nearest visible bone, or 0
-  std::vector<int32_t> nearest(n, -1); // that bone
+  // Blender's heat_source_distance (meshlaplacian.c): the distance to a bone
+  // grows where the vertex normal turns away from it, d / (0.5 (cos + 1.001)),
+  // so a vertex of a thin part (a finger, an ear, a tail) belongs to the bone
+  // inside that part, not to a nearer one across the gap, seen past the edge.
+  std::vector<Vec3> normals;
+  {
+    std::vector<Vec3> to_bone(n);
+    parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
+      for (int64_t v = begin; v < end; ++v) {
+        double best = 1e300;
+        for (int32_t b = 0; b < nb; ++b) {
+          const Vec3 q = sub(closest_on_segment(p[v], heads[b], tails[b]), p[v]);
+          const double dq = dot(q, q);
+          if (dq < best) {
+            best = dq;
+            to_bone[v] = q;
+          }
+        }
+      }
+    });
+    normals = oriented_normals(p, tris, component, report.components, to_bone);
+  }
+  auto source_distance = [&](int64_t v, int32_t b, Vec3* closest) {
+    *closest = closest_on_segment(p[v], heads[b], tails[b]);
+    const Vec3 away = sub(p[v], *closest);
+    const double dist = norm(away);
+    const double cosine = dist > 0 ? dot(away, normals[v]) / dist : 0.0;
+    return dist / (0.5 * (cosine + 1.001));
+  };
+  std::vector<double> heat(n, 0.0);    // H per source: kHeat / d^2 at the nearest bone, or 0
+  std::vector<int32_t> nearest(n, -1); // a visible nearest bone, or -1
+  // The bones at the vertex's nearest distance (within 1e-4 of it, as Blender)
+  // that it can see: each a source of heat. A nearest bone behind a surface is
+  // no source: the vertex then takes its weights from the surface around it
+  // (the heat of a farther bone would put it on that bone).
+  constexpr int kTies = 8;
+  std::vector<int32_t> ties(static_cast<size_t>(n) * kTies, -1);
+  std::vector<int32_t> tie_count(n, 0);
   auto find_heat = [&](bool use_visibility) {
     parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
-      std::vector<std::pair<double, int32_t>> order(nb);
+      std::vector<double> dist(nb);
+      std::vector<Vec3> closest(nb);
       for (int64_t v = begin; v < end; ++v) {
-        for (int32_t b = 0; b < nb; ++b)
-          order[b] = {norm(sub(closest_on_segment(p[v], heads[b], tails[b]), p[v])), b};
-        std::sort(order.begin(), order.end());
+        double mindist = 1e300;
+        for (int32_t b = 0; b < nb; ++b) {
+          dist[b] = source_distance(v, b, &closest[b]);
+          mindist = std::min(mindist, dist[b]);
+        }
         heat[v] = 0.0;
         nearest[v] = -1;
-        for (const auto& [dist, b] : order) {
-          const Vec3 q = closest_on_segment(p[v], heads[b], tails[b]);
-          if (use_visibility &&
-              bvh.blocked(p[v], sub(q, p[v]), 1e-6, 1.0 - 1e-6, static_cast<int32_t>(v)))
+        tie_count[v] = 0;
+        const double limit = mindist * (1 + 1e-4) + 1e-12 * diag;
+        for (int32_t b = 0; b < nb && tie_count[v] < kTies; ++b) {
+          if (dist[b] > limit) continue;
+          if (use_visibility && bvh.blocked(p[v], sub(closest[b], p[v]), 1e-6, 1.0 - 1e-6,
+                                            static_cast<int32_t>(v)))
             continue;
-          const double dd = std::max(dist, 1e-4 * diag);
+          if (nearest[v] < 0) nearest[v] = b;
+          ties[static_cast<size_t>(v) * kTies + tie_count[v]++] = b;
+        }
+        if (nearest[v] >= 0) {
+          const double dd = std::max(mindist, 1e-4 * diag);
           heat[v] = kHeat / (dd * dd);
-          nearest[v] = b;
-          break;
         }
       }
     });
@@ -372,6 +499,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     if (solved[v] && nearest[v] < 0) ++report.unseen_vertices;
   }
 
+  lap("heat");
   // --- the Laplacian: clamped cotangents + a small graph term, lumped mass -------
   std::vector<double> mass(n, 0.0);
   std::vector<Eigen::Triplet<double>> entries;
@@ -412,25 +540,32 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   for (int32_t v = 0; v < n; ++v) {
     mass[v] = std::max(mass[v], 1e-6 * mean_mass);
     // Vertices outside the solve keep an identity row.
-    const double value = solved[v] ? diagonal[v] + mass[v] * heat[v] : 1.0;
+    const double value = solved[v] ? diagonal[v] + mass[v] * heat[v] * tie_count[v] : 1.0;
     entries.emplace_back(v, v, value);
   }
   Eigen::SparseMatrix<double> A(n, n);
   A.setFromTriplets(entries.begin(), entries.end());
   entries.clear();
   entries.shrink_to_fit();
+  lap("assemble");
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   solver.compute(A);
   if (solver.info() != Eigen::Success)
     throw InvalidArgument("positions: the heat system could not be factored");
 
+  lap("factor");
   // --- one solve per bone, in parallel -----------------------------------------
   std::vector<float> w(static_cast<size_t>(n) * nb, 0.0f);  // vertex-major
   parallel_for(nb, 1, d.threads, [&](int64_t begin, int64_t end) {
     Eigen::VectorXd rhs(n), x(n);
     for (int64_t b = begin; b < end; ++b) {
-      for (int32_t v = 0; v < n; ++v)
-        rhs[v] = solved[v] && nearest[v] == b ? mass[v] * heat[v] : 0.0;
+      for (int32_t v = 0; v < n; ++v) {
+        rhs[v] = 0.0;
+        if (!solved[v]) continue;
+        const int32_t* t = &ties[static_cast<size_t>(v) * kTies];
+        for (int j = 0; j < tie_count[v]; ++j)
+          if (t[j] == b) rhs[v] = mass[v] * heat[v];
+      }
       x = solver.solve(rhs);
       for (int32_t v = 0; v < n; ++v)
         w[static_cast<size_t>(v) * nb + b] =
@@ -438,6 +573,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     }
   });
 
+  lap("solves");
   // --- optional smoothing over edges -------------------------------------------
   if (d.smoothing > 0 && !tris.empty()) {
     std::vector<std::vector<int32_t>> ring(n);
@@ -517,6 +653,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     }
   }
 
+  lap("smooth+copy");
   // --- top K, normalized; back to the original vertices ---------------------------
   std::vector<int32_t> kb(static_cast<size_t>(n) * k);
   std::vector<float> kw(static_cast<size_t>(n) * k);
@@ -569,6 +706,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
       }
     }
   });
+  lap("topk");
   for (int32_t v = 0; v < nv; ++v) {
     const int32_t wv = to_welded[v];
     std::copy(&kb[static_cast<size_t>(wv) * k], &kb[static_cast<size_t>(wv) * k] + k,
