@@ -10,9 +10,6 @@
 #include <string>
 #include <unordered_map>
 #include <vector>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
@@ -76,6 +73,7 @@ struct Bvh {
   };
   std::vector<Node> nodes;
   std::vector<int32_t> order;
+  std::vector<Vec3> centroids;
   const std::vector<Vec3>* p = nullptr;
   const std::vector<std::array<int32_t, 3>>* tris = nullptr;
 
@@ -84,6 +82,9 @@ struct Bvh {
     tris = &t;
     order.resize(t.size());
     std::iota(order.begin(), order.end(), 0);
+    centroids.resize(t.size());
+    for (size_t i = 0; i < t.size(); ++i)
+      centroids[i] = scale(add(add(positions[t[i][0]], positions[t[i][1]]), positions[t[i][2]]), 1.0 / 3.0);
     nodes.clear();
     nodes.reserve(2 * t.size() + 1);
     if (!t.empty()) build_node(0, static_cast<int32_t>(t.size()));
@@ -119,7 +120,7 @@ struct Bvh {
     if (ext[2] > ext[axis]) axis = 2;
     const int32_t mid = first + count / 2;
     std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
-                     [&](int32_t a, int32_t b) { return centroid(a)[axis] < centroid(b)[axis]; });
+                     [&](int32_t a, int32_t b) { return centroids[a][axis] < centroids[b][axis]; });
     const int32_t l = build_node(first, mid - first);
     const int32_t r = build_node(mid, first + count - mid);
     nodes[index].left = l;
@@ -212,17 +213,27 @@ std::vector<Vec3> oriented_normals(const std::vector<Vec3>& p,
     }
   std::sort(halves.begin(), halves.end(),
             [](const Half& x, const Half& y) { return x.key < y.key || (x.key == y.key && x.tri < y.tri); });
-  // Neighbours across edges: each half linked to the first one of its edge.
-  std::vector<std::vector<std::pair<int32_t, int8_t>>> next(nt);  // (triangle, same direction)
+  // Neighbours across edges (each half linked to the first one of its edge),
+  // as (triangle, same direction) lists in one array.
+  std::vector<std::array<int32_t, 3>> links;
+  links.reserve(3 * nt);
   for (size_t i = 0; i < halves.size();) {
     size_t j = i + 1;
     while (j < halves.size() && halves[j].key == halves[i].key) ++j;
     for (size_t k = i + 1; k < j; ++k) {
-      const int8_t same = halves[k].forward == halves[i].forward;
-      next[halves[i].tri].push_back({halves[k].tri, same});
-      next[halves[k].tri].push_back({halves[i].tri, same});
+      const int32_t same = halves[k].forward == halves[i].forward;
+      links.push_back({halves[i].tri, halves[k].tri, same});
+      links.push_back({halves[k].tri, halves[i].tri, same});
     }
     i = j;
+  }
+  std::vector<int32_t> first(nt + 1, 0);
+  for (const auto& l : links) ++first[l[0] + 1];
+  for (size_t t = 0; t < nt; ++t) first[t + 1] += first[t];
+  std::vector<std::pair<int32_t, int8_t>> adjacent(links.size());
+  {
+    std::vector<int32_t> fill(first.begin(), first.end() - 1);
+    for (const auto& l : links) adjacent[fill[l[0]]++] = {l[1], static_cast<int8_t>(l[2])};
   }
   std::vector<int8_t> flip(nt, -1);
   std::vector<int32_t> queue;
@@ -232,7 +243,8 @@ std::vector<Vec3> oriented_normals(const std::vector<Vec3>& p,
     queue.assign(1, static_cast<int32_t>(seed));
     for (size_t q = 0; q < queue.size(); ++q) {
       const int32_t t = queue[q];
-      for (const auto& [u, same] : next[t]) {
+      for (int32_t a = first[t]; a < first[t + 1]; ++a) {
+        const auto [u, same] = adjacent[a];
         if (flip[u] >= 0) continue;
         // Consistent neighbours run a shared edge in opposite directions.
         flip[u] = static_cast<int8_t>(flip[t] ^ same);
@@ -314,14 +326,6 @@ void validate(const AutoWeightsDesc& d, const int32_t* out_bones, const float* o
 AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bones,
                                        float* out_weights) {
   validate(d, out_bones, out_weights);
-  const bool prof = std::getenv("AW_PROF") != nullptr;
-  auto t_last = std::chrono::steady_clock::now();
-  auto lap = [&](const char* what) {
-    if (!prof) return;
-    auto now = std::chrono::steady_clock::now();
-    std::fprintf(stderr, "  %-12s %.3f s\n", what, std::chrono::duration<double>(now - t_last).count());
-    t_last = now;
-  };
   AutoWeightsReport report;
   const int32_t nv = d.num_vertices, nb = d.num_bones, k = d.max_influences;
   if (nv == 0) return report;
@@ -338,37 +342,79 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   const double weld_eps = 1e-6 * diag;
 
   // --- weld near-duplicate vertices -------------------------------------------
+  // Cells of twice the tolerance, sorted by cell (no hash map: at 60k
+  // vertices a map of vectors cost more than the whole heat solve).
   std::vector<int32_t> to_welded(nv);
   std::vector<Vec3> p;  // welded positions
   {
-    Grid grid{weld_eps * 2, lo, {}};
+    // Cells four tolerances wide: a vertex looks into a neighbouring cell only
+    // on the axes where it lies within the tolerance of the cell's side.
+    Grid grid{weld_eps * 4, lo, {}};
+    std::vector<std::pair<int64_t, int32_t>> sorted(nv);
+    std::vector<std::array<int64_t, 3>> cell(nv);
+    parallel_for(nv, 4096, d.threads, [&](int64_t begin, int64_t end) {
+      for (int64_t v = begin; v < end; ++v) {
+        const Vec3 x{d.positions[3 * v], d.positions[3 * v + 1], d.positions[3 * v + 2]};
+        cell[v] = grid.coord(x);
+        sorted[v] = {Grid::key(cell[v][0], cell[v][1], cell[v][2]), static_cast<int32_t>(v)};
+      }
+    });
+    std::sort(sorted.begin(), sorted.end());
+    // Open addressing: cell key -> first position in `sorted`.
+    size_t slots = 16;
+    while (slots < 2 * static_cast<size_t>(nv)) slots *= 2;
+    std::vector<int64_t> slot_key(slots);
+    std::vector<int32_t> slot_start(slots, -1);
+    auto slot_of = [&](int64_t key) {
+      size_t h = static_cast<size_t>(static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ULL >> 7) & (slots - 1);
+      while (slot_start[h] >= 0 && slot_key[h] != key) h = (h + 1) & (slots - 1);
+      return h;
+    };
+    for (int32_t i = 0; i < nv; ++i)
+      if (i == 0 || sorted[i].first != sorted[i - 1].first) {
+        const size_t h = slot_of(sorted[i].first);
+        slot_key[h] = sorted[i].first;
+        slot_start[h] = i;
+      }
+    std::fill(to_welded.begin(), to_welded.end(), -1);
     for (int32_t v = 0; v < nv; ++v) {
       const Vec3 x{d.positions[3 * v], d.positions[3 * v + 1], d.positions[3 * v + 2]};
-      const auto c = grid.coord(x);
       int32_t found = -1;
-      for (int64_t dx = -1; dx <= 1 && found < 0; ++dx)
-        for (int64_t dy = -1; dy <= 1 && found < 0; ++dy)
-          for (int64_t dz = -1; dz <= 1 && found < 0; ++dz) {
-            auto it = grid.cells.find(Grid::key(c[0] + dx, c[1] + dy, c[2] + dz));
-            if (it == grid.cells.end()) continue;
-            for (int32_t w : it->second)
-              if (norm(sub(p[w], x)) <= weld_eps) {
-                found = w;
-                break;
-              }
+      // The earliest vertex within the tolerance that is itself kept.
+      std::array<int64_t, 3> from, to;
+      for (int c = 0; c < 3; ++c) {
+        const double f = (x[c] - lo[c]) / grid.cell - static_cast<double>(cell[v][c]);
+        from[c] = f < 0.3 ? -1 : 0;  // 0.25 plus a margin for rounding
+        to[c] = f > 0.7 ? 1 : 0;
+      }
+      for (int64_t dx = from[0]; dx <= to[0]; ++dx)
+        for (int64_t dy = from[1]; dy <= to[1]; ++dy)
+          for (int64_t dz = from[2]; dz <= to[2]; ++dz) {
+            const int64_t key = Grid::key(cell[v][0] + dx, cell[v][1] + dy, cell[v][2] + dz);
+            const size_t h = slot_of(key);
+            if (slot_start[h] < 0) continue;
+            for (auto it = sorted.begin() + slot_start[h];
+                 it != sorted.end() && it->first == key && it->second < v; ++it) {
+              const int32_t u = it->second;
+              if (found >= 0 && u >= found) break;
+              const int32_t wu = to_welded[u];
+              if (p[wu][0] != d.positions[3 * u] || p[wu][1] != d.positions[3 * u + 1] ||
+                  p[wu][2] != d.positions[3 * u + 2])
+                continue;  // u was merged into another vertex
+              if (norm(sub(p[wu], x)) <= weld_eps) found = u;
+            }
           }
       if (found < 0) {
-        found = static_cast<int32_t>(p.size());
+        to_welded[v] = static_cast<int32_t>(p.size());
         p.push_back(x);
-        grid.insert(x, found);
+      } else {
+        to_welded[v] = to_welded[found];
       }
-      to_welded[v] = found;
     }
   }
   const int32_t n = static_cast<int32_t>(p.size());
   report.welded_vertices = nv - n;
 
-  lap("weld");
   // --- triangles, without degenerate ones ---------------------------------------
   std::vector<std::array<int32_t, 3>> tris;
   tris.reserve(d.num_triangles);
@@ -406,7 +452,6 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     report.components = static_cast<int32_t>(ids.size());
   }
 
-  lap("tris+comp");
   // --- nearest visible bone per vertex -----------------------------------------
   std::vector<Vec3> heads(nb), tails(nb);
   for (int32_t b = 0; b < nb; ++b) {
@@ -499,7 +544,6 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     if (solved[v] && nearest[v] < 0) ++report.unseen_vertices;
   }
 
-  lap("heat");
   // --- the Laplacian: clamped cotangents + a small graph term, lumped mass -------
   std::vector<double> mass(n, 0.0);
   std::vector<Eigen::Triplet<double>> entries;
@@ -547,33 +591,38 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   A.setFromTriplets(entries.begin(), entries.end());
   entries.clear();
   entries.shrink_to_fit();
-  lap("assemble");
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   solver.compute(A);
   if (solver.info() != Eigen::Success)
     throw InvalidArgument("positions: the heat system could not be factored");
 
-  lap("factor");
   // --- one solve per bone, in parallel -----------------------------------------
   std::vector<float> w(static_cast<size_t>(n) * nb, 0.0f);  // vertex-major
-  parallel_for(nb, 1, d.threads, [&](int64_t begin, int64_t end) {
-    Eigen::VectorXd rhs(n), x(n);
-    for (int64_t b = begin; b < end; ++b) {
-      for (int32_t v = 0; v < n; ++v) {
-        rhs[v] = 0.0;
-        if (!solved[v]) continue;
-        const int32_t* t = &ties[static_cast<size_t>(v) * kTies];
-        for (int j = 0; j < tie_count[v]; ++j)
-          if (t[j] == b) rhs[v] = mass[v] * heat[v];
+  {
+    // All bones of a thread in one multi-column solve: the factor is read once
+    // per block of bones, not once per bone.
+    const int64_t threads = std::max<int64_t>(1, std::min<int64_t>(nb, default_thread_count()));
+    const int64_t per = (nb + threads - 1) / threads;
+    parallel_for(threads, 1, d.threads, [&](int64_t begin, int64_t end) {
+      for (int64_t block = begin; block < end; ++block) {
+        const int64_t b0 = block * per, b1 = std::min<int64_t>(nb, b0 + per);
+        if (b0 >= b1) continue;
+        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, b1 - b0);
+        for (int32_t v = 0; v < n; ++v) {
+          if (!solved[v]) continue;
+          const int32_t* t = &ties[static_cast<size_t>(v) * kTies];
+          for (int j = 0; j < tie_count[v]; ++j)
+            if (t[j] >= b0 && t[j] < b1) rhs(v, t[j] - b0) = mass[v] * heat[v];
+        }
+        const Eigen::MatrixXd x = solver.solve(rhs);
+        for (int32_t v = 0; v < n; ++v)
+          for (int64_t b = b0; b < b1; ++b)
+            w[static_cast<size_t>(v) * nb + b] =
+                solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, x(v, b - b0)))) : 0.0f;
       }
-      x = solver.solve(rhs);
-      for (int32_t v = 0; v < n; ++v)
-        w[static_cast<size_t>(v) * nb + b] =
-            solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, x[v]))) : 0.0f;
-    }
-  });
+    });
+  }
 
-  lap("solves");
   // --- optional smoothing over edges -------------------------------------------
   if (d.smoothing > 0 && !tris.empty()) {
     std::vector<std::vector<int32_t>> ring(n);
@@ -653,7 +702,6 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     }
   }
 
-  lap("smooth+copy");
   // --- top K, normalized; back to the original vertices ---------------------------
   std::vector<int32_t> kb(static_cast<size_t>(n) * k);
   std::vector<float> kw(static_cast<size_t>(n) * k);
@@ -706,7 +754,6 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
       }
     }
   });
-  lap("topk");
   for (int32_t v = 0; v < nv; ++v) {
     const int32_t wv = to_welded[v];
     std::copy(&kb[static_cast<size_t>(wv) * k], &kb[static_cast<size_t>(wv) * k] + k,

@@ -10,13 +10,21 @@ import time
 import numpy as np
 
 from .. import core
-from .source import BindError, rest_positions, triangles
+from .source import BindError, rest_positions
 
 # Units the weights are written in: exact in float32, and each vertex's
-# weights sum to exactly one (largest-remainder rounding), while Blender's
-# vertex-group API takes one weight per call, so fewer distinct values means
-# fewer calls.
-_QUANTUM = 1 << 14
+# weights sum to exactly one (largest-remainder rounding). Blender's
+# vertex-group API takes one weight per call (VertexGroup.add, ~4 us a call,
+# ~0.4 us a new vertex, ~0.07 us an 'ADD' to a vertex already there), so one
+# call per distinct weight is one call per weighted vertex at 60k vertices.
+# Instead a weight of u < _QUANTUM units is written as its two base-128
+# digits: a 'REPLACE' of the high digit, then an 'ADD' of the low one, each
+# call for every vertex of the bone with that digit: at most 2 x 127 calls a
+# bone. Both parts are multiples of 2^-14 below 1 (at most 14 significant
+# bits), so their float32 sum is exact: the group holds exactly u / _QUANTUM.
+_BITS = 14
+_DIGIT = 7
+_QUANTUM = 1 << _BITS
 
 
 def find_armature(obj, context):
@@ -116,6 +124,25 @@ def quantize(weights, totals=None):
     return units
 
 
+def fan_triangles(mesh):
+    """(T,3) int32 vertex indices: each polygon as a fan from its first corner.
+    For the heat solve only (a cotangent Laplacian does not need Blender's
+    beauty triangulation): 10x faster than calc_loop_triangles at 60k."""
+    count = len(mesh.polygons)
+    start = np.empty(count, dtype=np.int64)
+    total = np.empty(count, dtype=np.int64)
+    mesh.polygons.foreach_get("loop_start", start)
+    mesh.polygons.foreach_get("loop_total", total)
+    corners = np.empty(len(mesh.loops), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", corners)
+    per = np.maximum(total - 2, 0)
+    poly = np.repeat(np.arange(count), per)
+    # i = 1 .. total-2 within each polygon
+    i = np.arange(len(poly)) - np.repeat(np.cumsum(per) - per, per) + 1
+    first = start[poly]
+    return np.stack([corners[first], corners[first + i], corners[first + i + 1]], axis=1)
+
+
 def write_groups(obj, names, indices, weights, keep_locked=True, totals=None):
     """Replaces the vertex groups of `names` with the weights (each vertex's
     summing to totals, default one); locked groups stay as they are when
@@ -135,14 +162,20 @@ def write_groups(obj, names, indices, weights, keep_locked=True, totals=None):
             group.remove(everyone)
         mask = indices == b
         rows, slots = np.nonzero(mask & (units > 0))
-        values = units[rows, slots]
-        order = np.argsort(values, kind="stable")
-        rows, values = rows[order], values[order]
-        if len(values) == 0:
+        if len(rows) == 0:
             continue
-        cuts = np.flatnonzero(np.diff(values)) + 1
-        for chunk_rows, value in zip(np.split(rows, cuts), values[np.r_[0, cuts]]):
-            group.add(chunk_rows.tolist(), float(value) / _QUANTUM, 'REPLACE')
+        values = units[rows, slots]
+        high, low = values >> _DIGIT, values & ((1 << _DIGIT) - 1)
+        # high is 128 for a weight of one; a vertex with high == 0 gets its
+        # first entry from the low digit's 'ADD' (which adds a missing vertex).
+        for digits, shift, mode in ((high, _DIGIT, 'REPLACE'), (low, 0, 'ADD')):
+            order = np.argsort(digits, kind="stable")
+            sorted_digits, sorted_rows = digits[order], rows[order].tolist()
+            cuts = np.r_[0, np.flatnonzero(np.diff(sorted_digits)) + 1, len(order)].tolist()
+            for start, end in zip(cuts[:-1], cuts[1:]):
+                digit = int(sorted_digits[start])
+                if digit:
+                    group.add(sorted_rows[start:end], float(digit << shift) / _QUANTUM, mode)
     return skipped
 
 
@@ -171,7 +204,7 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
         locked_total = np.clip(sum(dense[n] for n in locked), 0.0, 1.0)
         names, heads, tails = [names[i] for i in keep], heads[keep], tails[keep]
     positions = rest_positions(mesh)
-    tris = triangles(mesh)
+    tris = fan_triangles(mesh)
     lengths = np.linalg.norm(tails - heads, axis=1)
     if np.any(lengths <= 0):
         raise BindError("Bone '%s' has zero length" % names[int(np.argmin(lengths))])
