@@ -176,7 +176,7 @@ def speed(sizes):
 
 
 SOURCES = os.path.join(ROOT, "blend_fixtures", "sources")
-CHARACTERS = ("CesiumMan.glb:0", "CesiumMan.glb:2", "Fox.glb:0", "Fox.glb:2",
+CHARACTERS = ("CesiumMan.glb:0", "CesiumMan.glb:2", "Fox.glb:0", "Fox.glb:3",
               "RiggedFigure.gltf:0")
 
 

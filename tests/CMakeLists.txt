@@ -12,7 +12,8 @@ add_executable(skinkit_cpp_tests
   cpp/test_parallel.cpp
   cpp/test_cor.cpp
   cpp/test_ik.cpp
-  cpp/test_concurrency.cpp)
+  cpp/test_concurrency.cpp
+  cpp/test_auto_weights.cpp)
 target_include_directories(skinkit_cpp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
 target_link_libraries(skinkit_cpp_tests PRIVATE skinkit skinkit_core GTest::gtest GTest::gtest_main)
 include(GoogleTest)

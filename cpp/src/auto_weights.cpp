@@ -280,10 +280,13 @@ struct UnionFind {
   void unite(int32_t a, int32_t b) { parent[find(a)] = find(b); }
 };
 
-// H = kHeat / d^2. With this system's scaling (cotangent weights halved,
-// barycentric vertex areas), 4 gives the balance of Blender's bone heat:
-// on a clean tube the weights then differ from Blender's by 0.002 on average.
-constexpr double kHeat = 6.0;
+// H = kHeat / d^2 (d: Blender's normal-weighted distance, below). With this
+// system's scaling (cotangent weights halved, barycentric vertex areas), 4 is
+// about the balance of Blender's bone heat on a clean tube; 8 is chosen on
+// real characters (benchmarks/auto_weights.py --characters: deviation from the
+// artist's weights over range-of-motion poses, see docs/auto_weights.md):
+// mean and p99 no worse than 4 or 6 on CesiumMan, Fox and RiggedFigure.
+constexpr double kHeat = 8.0;
 
 // Blender's trim of small weights (meshlaplacian.c): below kTrimEnd a
 // weight goes, up to kTrimStart it fades in, so tails do not reach far.

@@ -1,0 +1,141 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// compute_auto_weights: properties of the heat sources (Blender's rule: the
+// nearest bones by normal-weighted distance, if visible), independent of the
+// triangles' winding.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "skinkit/auto_weights.hpp"
+
+namespace skinkit {
+namespace {
+
+struct Mesh {
+  std::vector<float> positions;  // #V by 3
+  std::vector<int32_t> triangles;
+};
+
+// A closed tube along +Z around (cx, cy): `rings` x `segments`, caps fanned
+// from a centre vertex, outward winding.
+void add_tube(Mesh& m, float cx, float cy, float radius, float z0, float z1, int rings,
+              int segments) {
+  const int32_t base = static_cast<int32_t>(m.positions.size() / 3);
+  for (int r = 0; r < rings; ++r)
+    for (int s = 0; s < segments; ++s) {
+      const double a = 2 * M_PI * s / segments;
+      m.positions.insert(m.positions.end(),
+                         {cx + radius * float(std::cos(a)), cy + radius * float(std::sin(a)),
+                          z0 + (z1 - z0) * r / float(rings - 1)});
+    }
+  const int32_t bottom = base + rings * segments, top = bottom + 1;
+  m.positions.insert(m.positions.end(), {cx, cy, z0, cx, cy, z1});
+  auto id = [&](int r, int s) { return base + r * segments + (s % segments); };
+  for (int r = 0; r + 1 < rings; ++r)
+    for (int s = 0; s < segments; ++s) {
+      m.triangles.insert(m.triangles.end(), {id(r, s), id(r, s + 1), id(r + 1, s + 1)});
+      m.triangles.insert(m.triangles.end(), {id(r, s), id(r + 1, s + 1), id(r + 1, s)});
+    }
+  for (int s = 0; s < segments; ++s) {
+    m.triangles.insert(m.triangles.end(), {bottom, id(0, s + 1), id(0, s)});
+    m.triangles.insert(m.triangles.end(), {top, id(rings - 1, s), id(rings - 1, s + 1)});
+  }
+}
+
+struct Result {
+  std::vector<int32_t> bones;
+  std::vector<float> weights;
+  AutoWeightsReport report;
+};
+
+Result solve(const Mesh& m, const std::vector<float>& heads, const std::vector<float>& tails,
+             int k = 4) {
+  AutoWeightsDesc d;
+  d.num_vertices = static_cast<int32_t>(m.positions.size() / 3);
+  d.positions = m.positions.data();
+  d.num_triangles = static_cast<int32_t>(m.triangles.size() / 3);
+  d.triangles = m.triangles.data();
+  d.num_bones = static_cast<int32_t>(heads.size() / 3);
+  d.bone_heads = heads.data();
+  d.bone_tails = tails.data();
+  d.max_influences = k;
+  Result r;
+  r.bones.resize(static_cast<size_t>(d.num_vertices) * k);
+  r.weights.resize(r.bones.size());
+  r.report = compute_auto_weights(d, r.bones.data(), r.weights.data());
+  return r;
+}
+
+// Dense #V by #B weights.
+std::vector<double> dense(const Result& r, int nv, int nb, int k = 4) {
+  std::vector<double> out(static_cast<size_t>(nv) * nb, 0.0);
+  for (int v = 0; v < nv; ++v)
+    for (int j = 0; j < k; ++j) out[v * nb + r.bones[v * k + j]] += r.weights[v * k + j];
+  return out;
+}
+
+TEST(AutoWeights, WindingDoesNotChangeTheWeights) {
+  // Reversed faces and every other face reversed give the weights of the
+  // outward-wound mesh: the normals come from the shape (one consistent
+  // winding per piece, facing away from the bones), not from the winding.
+  Mesh clean;
+  add_tube(clean, 0, 0, 0.25f, 0, 2, 24, 16);
+  const std::vector<float> heads{0, 0, 0, 0, 0, 1}, tails{0, 0, 1, 0, 0, 2};
+  const int nv = static_cast<int>(clean.positions.size() / 3);
+  const auto want = dense(solve(clean, heads, tails), nv, 2);
+  for (int variant : {0, 1}) {
+    Mesh m = clean;
+    for (size_t t = 0; t < m.triangles.size() / 3; ++t)
+      if (variant == 0 || t % 2 == 0) std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);
+    const auto got = dense(solve(m, heads, tails), nv, 2);
+    for (size_t i = 0; i < want.size(); ++i)
+      ASSERT_NEAR(got[i], want[i], 1e-6) << "variant " << variant << " entry " << i;
+  }
+}
+
+TEST(AutoWeightsHeat, NearestBoneBehindASurfaceGivesNoHeatToAFartherOne) {
+  // A limb around bone 0, and beside it a plate with no bone inside (armour,
+  // a pouch): the plate's nearest bone is bone 0, behind the limb's surface.
+  // Bone 1 stands in open air beyond the plate, where the plate sees it. The
+  // plate must follow the limb (the surface around it), not bone 1: before,
+  // the nearest *visible* bone gave its heat, wherever it was.
+  Mesh m;
+  add_tube(m, 0, 0, 0.25f, 0, 2, 16, 12);
+  add_tube(m, 0.45f, 0, 0.1f, 0.6f, 1.4f, 6, 12);
+  const std::vector<float> heads{0, 0, 0.1f, 2.0f, 0, 0.1f};
+  const std::vector<float> tails{0, 0, 1.9f, 2.0f, 0, 1.9f};
+  const int nv = static_cast<int>(m.positions.size() / 3);
+  const Result r = solve(m, heads, tails);
+  const auto w = dense(r, nv, 2);
+  for (int v = 0; v < nv; ++v) EXPECT_GT(w[v * 2], 0.99) << "vertex " << v;
+}
+
+TEST(AutoWeightsHeat, ThinPartBelongsToTheBoneInsideIt) {
+  // A flat fin (an ear, a finger seen edge-on) along +Z, its bone inside it,
+  // and a second bone just past the fin's thin edge, outside the surface and
+  // nearer to the edge vertices than the fin's own bone is. The edge vertices'
+  // normals point away from their own bone's side: Blender's normal-weighted
+  // distance keeps them on the fin's bone (the plain distance gave them to
+  // the other bone, which they can see).
+  Mesh m;
+  // fin: a tube squashed in y, wide in x (half width 0.5, half thickness 0.05)
+  add_tube(m, 0, 0, 1.0f, 0, 2, 20, 32);
+  for (size_t v = 0; v < m.positions.size() / 3; ++v) {
+    m.positions[3 * v] *= 0.5f;
+    m.positions[3 * v + 1] *= 0.05f;
+  }
+  const std::vector<float> heads{0, 0, 0.1f, 0.62f, 0.3f, 0.1f};
+  const std::vector<float> tails{0, 0, 1.9f, 0.62f, 0.3f, 1.9f};
+  const int nv = static_cast<int>(m.positions.size() / 3);
+  const auto w = dense(solve(m, heads, tails), nv, 2);
+  double on_fin_bone = 0;
+  for (int v = 0; v < nv; ++v) on_fin_bone += w[v * 2];
+  EXPECT_GT(on_fin_bone / nv, 0.95);
+  for (int v = 0; v < nv; ++v) EXPECT_GT(w[v * 2], 0.5) << "vertex " << v;
+}
+
+}  // namespace
+}  // namespace skinkit
