@@ -128,14 +128,17 @@ struct Bvh {
     return index;
   }
 
-  static bool segment_box(const Vec3& o, const Vec3& d, const Vec3& lo, const Vec3& hi) {
+  // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis
+  // (infinite where d is zero: the products then give +-inf or NaN, which
+  // the comparisons below treat as "outside the slab" only when o is).
+  static bool segment_box(const Vec3& o, const Vec3& inv, const Vec3& lo, const Vec3& hi) {
     double t0 = 0.0, t1 = 1.0;
     for (int c = 0; c < 3; ++c) {
-      if (std::abs(d[c]) < 1e-300) {
+      if (std::isinf(inv[c])) {
         if (o[c] < lo[c] || o[c] > hi[c]) return false;
         continue;
       }
-      double a = (lo[c] - o[c]) / d[c], b = (hi[c] - o[c]) / d[c];
+      double a = (lo[c] - o[c]) * inv[c], b = (hi[c] - o[c]) * inv[c];
       if (a > b) std::swap(a, b);
       t0 = std::max(t0, a);
       t1 = std::min(t1, b);
@@ -148,12 +151,15 @@ struct Bvh {
   // does not use vertex `skip`.
   bool blocked(const Vec3& o, const Vec3& d, double tmin, double tmax, int32_t skip) const {
     if (nodes.empty()) return false;
+    Vec3 inv;
+    for (int c = 0; c < 3; ++c)
+      inv[c] = std::abs(d[c]) < 1e-300 ? std::numeric_limits<double>::infinity() : 1.0 / d[c];
     int32_t stack[128];
     int32_t top = 0;
     stack[top++] = 0;
     while (top) {
       const Node& n = nodes[stack[--top]];
-      if (!segment_box(o, d, n.lo, n.hi)) continue;
+      if (!segment_box(o, inv, n.lo, n.hi)) continue;
       if (n.left < 0) {
         for (int32_t i = n.first; i < n.first + n.count; ++i) {
           const auto& tr = (*tris)[order[i]];
@@ -282,11 +288,12 @@ struct UnionFind {
 
 // H = kHeat / d^2 (d: Blender's normal-weighted distance, below). With this
 // system's scaling (cotangent weights halved, barycentric vertex areas), 4 is
-// about the balance of Blender's bone heat on a clean tube; 8 is chosen on
+// about the balance of Blender's bone heat on a clean tube. 6 is chosen on
 // real characters (benchmarks/auto_weights.py --characters: deviation from the
-// artist's weights over range-of-motion poses, see docs/auto_weights.md):
-// mean and p99 no worse than 4 or 6 on CesiumMan, Fox and RiggedFigure.
-constexpr double kHeat = 8.0;
+// artist's weights over range-of-motion poses, docs/auto_weights.md) and the
+// bend-tube fixture: 4 is too soft on the Fox (mean above bone heat's), 8 too
+// sharp on the tube's smooth artist blend (1.2x bone heat's deviation).
+constexpr double kHeat = 6.0;
 
 // Blender's trim of small weights (meshlaplacian.c): below kTrimEnd a
 // weight goes, up to kTrimStart it fades in, so tails do not reach far.

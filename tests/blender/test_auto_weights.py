@@ -85,6 +85,57 @@ def test_quality_against_artist_weights_no_worse_than_bone_heat():
         assert q["skinkit"][0] <= 1.1 * q["blender"][0], (name, q)
 
 
+def test_real_characters_no_worse_than_bone_heat():
+    # Open-licensed glTF characters with their artists' weights (blend_fixtures/
+    # sources): deviation from the artist-weighted mesh over range-of-motion
+    # poses (each deform bone turned 35 deg about its X, then Z), same run.
+    for name, parity in (("Fox.glb", False), ("RiggedFigure.gltf", False), ("CesiumMan.glb", True)):
+        info, rows = aw.character_case(os.path.join(aw.SOURCES, name), 0, influences=(4,))
+        by = {r[0]: r for r in rows}
+        heat, ours = by["bone heat"], by["SkinKit, 4"]
+        print("character %s (%d vertices, %d bones): bone heat mean %.5f p99 %.5f, "
+              "SkinKit mean %.5f p99 %.5f" % (name, info["vertices"], info["bones"], heat[1],
+                                              heat[2], ours[1], ours[2]))
+        if parity:
+            # CesiumMan: both put the same vertices on the same bones (measured
+            # 0.00109 / 0.0372 each, docs/auto_weights.md): equal within 1%.
+            assert ours[1] <= 1.01 * heat[1] and ours[2] <= 1.01 * heat[2], (name, heat, ours)
+        else:
+            assert ours[1] <= heat[1] and ours[2] <= heat[2], (name, heat, ours)
+
+
+def test_groups_hold_exactly_the_quantized_weights():
+    # The two-digit writer (REPLACE high digit, ADD low digit) stores exactly
+    # units / 16384, replaces what a group held and sums to one per vertex.
+    from skinkit.blender import auto_weights as baw
+    harness.open_fixture("06_weights_corpus")
+    obj = bpy.data.objects["Clean"]
+    nv = len(obj.data.vertices)
+    names = ["Upper", "Lower", "Extra"]
+    stale = obj.vertex_groups.new(name="Lower")
+    stale.add(list(range(nv)), 0.3, 'REPLACE')
+    rng = np.random.default_rng(1)
+    indices = np.stack([rng.permutation(3) for _ in range(nv)]).astype(np.int32)
+    weights = rng.random((nv, 3))
+    weights[::7] = [1.0, 0.0, 0.0]                    # a weight of one
+    weights[1::7] = [1.0, 1e-4, 0.0]                  # a single unit
+    weights[2::7] = [0.5, 0.5 - 2 ** -9, 2 ** -9]     # high digit only / low digit only
+    weights /= weights.sum(1, keepdims=True)
+    units = baw.quantize(weights)
+    assert baw.write_groups(obj, names, indices, weights) == []
+    got = aw.dense_weights(obj, names)
+    want = np.zeros((nv, 3))
+    for j in range(3):
+        np.add.at(want, (np.arange(nv), indices[:, j]),
+                  (units[:, j] / 16384).astype(np.float32).astype(np.float64))
+    np.testing.assert_array_equal(got, want)
+    assert (got.sum(1) == 1.0).all()
+    # no entry for a weight of zero
+    lower = obj.vertex_groups["Lower"].index
+    zero = np.flatnonzero(want[:, 1] == 0)
+    assert len(zero) and not any(g.group == lower for v in zero for g in obj.data.vertices[v].groups)
+
+
 def test_split_seams_do_not_tear():
     # The real character is flat shaded: 370 vertices at 130 positions.
     harness.open_fixture("05_real_character")
