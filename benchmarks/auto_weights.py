@@ -398,11 +398,12 @@ def main():
         print("| character | vertices | bones | method | mean | p99 | worst region (mean) | seconds |"
               " speed vs bone heat |")
         print("|---|---|---|---|---|---|---|---|---|")
-        for info, rows in characters(args.characters):
+        for spec in args.characters or CHARACTERS:
+            info, rows = characters([spec])[0]
             label = info["name"] + (" subdivided x%d" % info["levels"] if info["levels"] else "")
             t_heat = rows[0][5]
             for method, mean, p99, region, region_mean, seconds in rows:
-                print("| %s | %d | %d | %s | %.4f | %.4f | %s (%.4f) | %.2f | %.1fx |" % (
+                print("| %s | %d | %d | %s | %.6f | %.5f | %s (%.5f) | %.2f | %.1fx |" % (
                     label, info["vertices"], info["bones"], method, mean, p99, region,
                     region_mean, seconds, t_heat / seconds))
             sys.stdout.flush()

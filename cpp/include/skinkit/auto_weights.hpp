@@ -10,10 +10,17 @@
 //    zero plus a small graph term, so it stays a connected M-matrix on
 //    non-manifold, inner-face and obtuse meshes (weights then obey the
 //    maximum principle: each in [0, 1]);
-//  - per vertex, the heat of the nearest bone that it can see (a ray to the
-//    bone's closest point that crosses no other triangle): H = 1/d^2, the
+//  - per vertex, as Blender's bone heat: the sources are the bones at its
+//    nearest distance (within 1e-4 of it; equally near bones share the heat),
+//    the distance d / (0.5 (cos + 1.001)) with cos between the vertex normal
+//    and the direction from the bone (thin parts keep the bone inside them),
+//    each only if visible (a ray to the bone's closest point that crosses no
+//    other triangle; a nearest bone behind a surface gives no heat, and the
+//    vertex takes its weights from the surface around it): H = k/d^2, the
 //    system (C + M H) w_b = M H p_b, symmetric positive definite, factored
 //    once and solved for every bone in parallel;
+//  - normals from a winding made consistent per connected piece and turned
+//    to face away from the bones, so flipped faces do not change the result;
 //  - a connected piece of the mesh that sees no bone (an eye in its socket,
 //    teeth, an inner layer) takes the weights of the nearest weighted surface;
 //    if no vertex sees any bone, visibility is ignored;
