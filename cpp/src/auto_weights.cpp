@@ -90,11 +90,6 @@ struct Bvh {
     if (!t.empty()) build_node(0, static_cast<int32_t>(t.size()));
   }
 
-  Vec3 centroid(int32_t ti) const {
-    const auto& tr = (*tris)[ti];
-    return scale(add(add((*p)[tr[0]], (*p)[tr[1]]), (*p)[tr[2]]), 1.0 / 3.0);
-  }
-
   int32_t build_node(int32_t first, int32_t count) {
     Node n;
     n.lo = {1e300, 1e300, 1e300};
@@ -129,8 +124,7 @@ struct Bvh {
   }
 
   // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis
-  // (infinite where d is zero: the products then give +-inf or NaN, which
-  // the comparisons below treat as "outside the slab" only when o is).
+  // (infinite where d is zero: that axis then tests o alone).
   static bool segment_box(const Vec3& o, const Vec3& inv, const Vec3& lo, const Vec3& hi) {
     double t0 = 0.0, t1 = 1.0;
     for (int c = 0; c < 3; ++c) {
