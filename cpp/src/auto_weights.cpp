@@ -73,6 +73,7 @@ struct Bvh {
   };
   std::vector<Node> nodes;
   std::vector<int32_t> order;
+  std::vector<Vec3> centroids;
   const std::vector<Vec3>* p = nullptr;
   const std::vector<std::array<int32_t, 3>>* tris = nullptr;
 
@@ -81,14 +82,12 @@ struct Bvh {
     tris = &t;
     order.resize(t.size());
     std::iota(order.begin(), order.end(), 0);
+    centroids.resize(t.size());
+    for (size_t i = 0; i < t.size(); ++i)
+      centroids[i] = scale(add(add(positions[t[i][0]], positions[t[i][1]]), positions[t[i][2]]), 1.0 / 3.0);
     nodes.clear();
     nodes.reserve(2 * t.size() + 1);
     if (!t.empty()) build_node(0, static_cast<int32_t>(t.size()));
-  }
-
-  Vec3 centroid(int32_t ti) const {
-    const auto& tr = (*tris)[ti];
-    return scale(add(add((*p)[tr[0]], (*p)[tr[1]]), (*p)[tr[2]]), 1.0 / 3.0);
   }
 
   int32_t build_node(int32_t first, int32_t count) {
@@ -116,7 +115,7 @@ struct Bvh {
     if (ext[2] > ext[axis]) axis = 2;
     const int32_t mid = first + count / 2;
     std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
-                     [&](int32_t a, int32_t b) { return centroid(a)[axis] < centroid(b)[axis]; });
+                     [&](int32_t a, int32_t b) { return centroids[a][axis] < centroids[b][axis]; });
     const int32_t l = build_node(first, mid - first);
     const int32_t r = build_node(mid, first + count - mid);
     nodes[index].left = l;
@@ -124,14 +123,16 @@ struct Bvh {
     return index;
   }
 
-  static bool segment_box(const Vec3& o, const Vec3& d, const Vec3& lo, const Vec3& hi) {
+  // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis
+  // (infinite where d is zero: that axis then tests o alone).
+  static bool segment_box(const Vec3& o, const Vec3& inv, const Vec3& lo, const Vec3& hi) {
     double t0 = 0.0, t1 = 1.0;
     for (int c = 0; c < 3; ++c) {
-      if (std::abs(d[c]) < 1e-300) {
+      if (std::isinf(inv[c])) {
         if (o[c] < lo[c] || o[c] > hi[c]) return false;
         continue;
       }
-      double a = (lo[c] - o[c]) / d[c], b = (hi[c] - o[c]) / d[c];
+      double a = (lo[c] - o[c]) * inv[c], b = (hi[c] - o[c]) * inv[c];
       if (a > b) std::swap(a, b);
       t0 = std::max(t0, a);
       t1 = std::min(t1, b);
@@ -144,12 +145,15 @@ struct Bvh {
   // does not use vertex `skip`.
   bool blocked(const Vec3& o, const Vec3& d, double tmin, double tmax, int32_t skip) const {
     if (nodes.empty()) return false;
+    Vec3 inv;
+    for (int c = 0; c < 3; ++c)
+      inv[c] = std::abs(d[c]) < 1e-300 ? std::numeric_limits<double>::infinity() : 1.0 / d[c];
     int32_t stack[128];
     int32_t top = 0;
     stack[top++] = 0;
     while (top) {
       const Node& n = nodes[stack[--top]];
-      if (!segment_box(o, d, n.lo, n.hi)) continue;
+      if (!segment_box(o, inv, n.lo, n.hi)) continue;
       if (n.left < 0) {
         for (int32_t i = n.first; i < n.first + n.count; ++i) {
           const auto& tr = (*tris)[order[i]];
@@ -184,6 +188,88 @@ struct Bvh {
   }
 };
 
+// Vertex normals from triangles whose winding is first made consistent across
+// each edge shared by two of them (a breadth-first walk per connected piece),
+// then per piece turned to face away from the bones (most of the surface has
+// its nearest bone inside): so a mesh with flipped or mixed-up faces gets the
+// normals of its shape, not of its winding.
+std::vector<Vec3> oriented_normals(const std::vector<Vec3>& p,
+                                   const std::vector<std::array<int32_t, 3>>& tris,
+                                   const std::vector<int32_t>& component, int32_t components,
+                                   const std::vector<Vec3>& to_bone) {
+  const size_t nt = tris.size();
+  struct Half {
+    int64_t key;
+    int32_t tri;
+    int8_t forward;  // the edge runs from its lower to its higher vertex in this triangle
+  };
+  std::vector<Half> halves;
+  halves.reserve(3 * nt);
+  for (size_t t = 0; t < nt; ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int32_t a = tris[t][c], b = tris[t][(c + 1) % 3];
+      const int64_t lo = std::min(a, b), hi = std::max(a, b);
+      halves.push_back({(lo << 32) | hi, static_cast<int32_t>(t), static_cast<int8_t>(a < b)});
+    }
+  std::sort(halves.begin(), halves.end(),
+            [](const Half& x, const Half& y) { return x.key < y.key || (x.key == y.key && x.tri < y.tri); });
+  // Neighbours across edges (each half linked to the first one of its edge),
+  // as (triangle, same direction) lists in one array.
+  std::vector<std::array<int32_t, 3>> links;
+  links.reserve(3 * nt);
+  for (size_t i = 0; i < halves.size();) {
+    size_t j = i + 1;
+    while (j < halves.size() && halves[j].key == halves[i].key) ++j;
+    for (size_t k = i + 1; k < j; ++k) {
+      const int32_t same = halves[k].forward == halves[i].forward;
+      links.push_back({halves[i].tri, halves[k].tri, same});
+      links.push_back({halves[k].tri, halves[i].tri, same});
+    }
+    i = j;
+  }
+  std::vector<int32_t> first(nt + 1, 0);
+  for (const auto& l : links) ++first[l[0] + 1];
+  for (size_t t = 0; t < nt; ++t) first[t + 1] += first[t];
+  std::vector<std::pair<int32_t, int8_t>> adjacent(links.size());
+  {
+    std::vector<int32_t> fill(first.begin(), first.end() - 1);
+    for (const auto& l : links) adjacent[fill[l[0]]++] = {l[1], static_cast<int8_t>(l[2])};
+  }
+  std::vector<int8_t> flip(nt, -1);
+  std::vector<int32_t> queue;
+  for (size_t seed = 0; seed < nt; ++seed) {
+    if (flip[seed] >= 0) continue;
+    flip[seed] = 0;
+    queue.assign(1, static_cast<int32_t>(seed));
+    for (size_t q = 0; q < queue.size(); ++q) {
+      const int32_t t = queue[q];
+      for (int32_t a = first[t]; a < first[t + 1]; ++a) {
+        const auto [u, same] = adjacent[a];
+        if (flip[u] >= 0) continue;
+        // Consistent neighbours run a shared edge in opposite directions.
+        flip[u] = static_cast<int8_t>(flip[t] ^ same);
+        queue.push_back(u);
+      }
+    }
+  }
+  std::vector<Vec3> normals(p.size(), Vec3{0, 0, 0});
+  for (size_t t = 0; t < nt; ++t) {
+    const auto& tr = tris[t];
+    Vec3 fn = cross(sub(p[tr[1]], p[tr[0]]), sub(p[tr[2]], p[tr[0]]));  // area-weighted
+    if (flip[t]) fn = scale(fn, -1.0);
+    for (int c = 0; c < 3; ++c) normals[tr[c]] = add(normals[tr[c]], fn);
+  }
+  std::vector<double> facing(components, 0.0);
+  for (size_t v = 0; v < p.size(); ++v) facing[component[v]] += dot(normals[v], to_bone[v]);
+  for (size_t v = 0; v < p.size(); ++v) {
+    Vec3& nv = normals[v];
+    // to_bone points from the vertex to its nearest bone: inside, against the normal.
+    const double len = norm(nv);
+    nv = len > 0 ? scale(nv, (facing[component[v]] > 0 ? -1.0 : 1.0) / len) : Vec3{0, 0, 0};
+  }
+  return normals;
+}
+
 struct UnionFind {
   std::vector<int32_t> parent;
   explicit UnionFind(int32_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
@@ -194,10 +280,14 @@ struct UnionFind {
   void unite(int32_t a, int32_t b) { parent[find(a)] = find(b); }
 };
 
-// H = kHeat / d^2. With this system's scaling (cotangent weights halved,
-// barycentric vertex areas), 4 gives the balance of Blender's bone heat:
-// on a clean tube the weights then differ from Blender's by 0.002 on average.
-constexpr double kHeat = 4.0;
+// H = kHeat / d^2 (d: Blender's normal-weighted distance, below). With this
+// system's scaling (cotangent weights halved, barycentric vertex areas), 4 is
+// about the balance of Blender's bone heat on a clean tube. 6 is chosen on
+// real characters (benchmarks/auto_weights.py --characters: deviation from the
+// artist's weights over range-of-motion poses, docs/auto_weights.md) and the
+// bend-tube fixture: 4 is too soft on the Fox (mean above bone heat's), 8 too
+// sharp on the tube's smooth artist blend (1.2x bone heat's deviation).
+constexpr double kHeat = 6.0;
 
 // Blender's trim of small weights (meshlaplacian.c): below kTrimEnd a
 // weight goes, up to kTrimStart it fades in, so tails do not reach far.
@@ -256,31 +346,74 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   const double weld_eps = 1e-6 * diag;
 
   // --- weld near-duplicate vertices -------------------------------------------
+  // Cells of twice the tolerance, sorted by cell (no hash map: at 60k
+  // vertices a map of vectors cost more than the whole heat solve).
   std::vector<int32_t> to_welded(nv);
   std::vector<Vec3> p;  // welded positions
   {
-    Grid grid{weld_eps * 2, lo, {}};
+    // Cells four tolerances wide: a vertex looks into a neighbouring cell only
+    // on the axes where it lies within the tolerance of the cell's side.
+    Grid grid{weld_eps * 4, lo, {}};
+    std::vector<std::pair<int64_t, int32_t>> sorted(nv);
+    std::vector<std::array<int64_t, 3>> cell(nv);
+    parallel_for(nv, 4096, d.threads, [&](int64_t begin, int64_t end) {
+      for (int64_t v = begin; v < end; ++v) {
+        const Vec3 x{d.positions[3 * v], d.positions[3 * v + 1], d.positions[3 * v + 2]};
+        cell[v] = grid.coord(x);
+        sorted[v] = {Grid::key(cell[v][0], cell[v][1], cell[v][2]), static_cast<int32_t>(v)};
+      }
+    });
+    std::sort(sorted.begin(), sorted.end());
+    // Open addressing: cell key -> first position in `sorted`.
+    size_t slots = 16;
+    while (slots < 2 * static_cast<size_t>(nv)) slots *= 2;
+    std::vector<int64_t> slot_key(slots);
+    std::vector<int32_t> slot_start(slots, -1);
+    auto slot_of = [&](int64_t key) {
+      size_t h = static_cast<size_t>(static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ULL >> 7) & (slots - 1);
+      while (slot_start[h] >= 0 && slot_key[h] != key) h = (h + 1) & (slots - 1);
+      return h;
+    };
+    for (int32_t i = 0; i < nv; ++i)
+      if (i == 0 || sorted[i].first != sorted[i - 1].first) {
+        const size_t h = slot_of(sorted[i].first);
+        slot_key[h] = sorted[i].first;
+        slot_start[h] = i;
+      }
+    std::fill(to_welded.begin(), to_welded.end(), -1);
     for (int32_t v = 0; v < nv; ++v) {
       const Vec3 x{d.positions[3 * v], d.positions[3 * v + 1], d.positions[3 * v + 2]};
-      const auto c = grid.coord(x);
       int32_t found = -1;
-      for (int64_t dx = -1; dx <= 1 && found < 0; ++dx)
-        for (int64_t dy = -1; dy <= 1 && found < 0; ++dy)
-          for (int64_t dz = -1; dz <= 1 && found < 0; ++dz) {
-            auto it = grid.cells.find(Grid::key(c[0] + dx, c[1] + dy, c[2] + dz));
-            if (it == grid.cells.end()) continue;
-            for (int32_t w : it->second)
-              if (norm(sub(p[w], x)) <= weld_eps) {
-                found = w;
-                break;
-              }
+      // The earliest vertex within the tolerance that is itself kept.
+      std::array<int64_t, 3> from, to;
+      for (int c = 0; c < 3; ++c) {
+        const double f = (x[c] - lo[c]) / grid.cell - static_cast<double>(cell[v][c]);
+        from[c] = f < 0.3 ? -1 : 0;  // 0.25 plus a margin for rounding
+        to[c] = f > 0.7 ? 1 : 0;
+      }
+      for (int64_t dx = from[0]; dx <= to[0]; ++dx)
+        for (int64_t dy = from[1]; dy <= to[1]; ++dy)
+          for (int64_t dz = from[2]; dz <= to[2]; ++dz) {
+            const int64_t key = Grid::key(cell[v][0] + dx, cell[v][1] + dy, cell[v][2] + dz);
+            const size_t h = slot_of(key);
+            if (slot_start[h] < 0) continue;
+            for (auto it = sorted.begin() + slot_start[h];
+                 it != sorted.end() && it->first == key && it->second < v; ++it) {
+              const int32_t u = it->second;
+              if (found >= 0 && u >= found) break;
+              const int32_t wu = to_welded[u];
+              if (p[wu][0] != d.positions[3 * u] || p[wu][1] != d.positions[3 * u + 1] ||
+                  p[wu][2] != d.positions[3 * u + 2])
+                continue;  // u was merged into another vertex
+              if (norm(sub(p[wu], x)) <= weld_eps) found = u;
+            }
           }
       if (found < 0) {
-        found = static_cast<int32_t>(p.size());
+        to_welded[v] = static_cast<int32_t>(p.size());
         p.push_back(x);
-        grid.insert(x, found);
+      } else {
+        to_welded[v] = to_welded[found];
       }
-      to_welded[v] = found;
     }
   }
   const int32_t n = static_cast<int32_t>(p.size());
@@ -331,26 +464,69 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   }
   Bvh bvh;
   if (d.visibility) bvh.build(p, tris);
-  std::vector<double> heat(n, 0.0);    // H: 1/d^2 to the nearest visible bone, or 0
-  std::vector<int32_t> nearest(n, -1); // that bone
+  // Blender's heat_source_distance (meshlaplacian.c): the distance to a bone
+  // grows where the vertex normal turns away from it, d / (0.5 (cos + 1.001)),
+  // so a vertex of a thin part (a finger, an ear, a tail) belongs to the bone
+  // inside that part, not to a nearer one across the gap, seen past the edge.
+  std::vector<Vec3> normals;
+  {
+    std::vector<Vec3> to_bone(n);
+    parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
+      for (int64_t v = begin; v < end; ++v) {
+        double best = 1e300;
+        for (int32_t b = 0; b < nb; ++b) {
+          const Vec3 q = sub(closest_on_segment(p[v], heads[b], tails[b]), p[v]);
+          const double dq = dot(q, q);
+          if (dq < best) {
+            best = dq;
+            to_bone[v] = q;
+          }
+        }
+      }
+    });
+    normals = oriented_normals(p, tris, component, report.components, to_bone);
+  }
+  auto source_distance = [&](int64_t v, int32_t b, Vec3* closest) {
+    *closest = closest_on_segment(p[v], heads[b], tails[b]);
+    const Vec3 away = sub(p[v], *closest);
+    const double dist = norm(away);
+    const double cosine = dist > 0 ? dot(away, normals[v]) / dist : 0.0;
+    return dist / (0.5 * (cosine + 1.001));
+  };
+  std::vector<double> heat(n, 0.0);    // H per source: kHeat / d^2 at the nearest bone, or 0
+  std::vector<int32_t> nearest(n, -1); // a visible nearest bone, or -1
+  // The bones at the vertex's nearest distance (within 1e-4 of it, as Blender)
+  // that it can see: each a source of heat. A nearest bone behind a surface is
+  // no source: the vertex then takes its weights from the surface around it
+  // (the heat of a farther bone would put it on that bone).
+  constexpr int kTies = 8;
+  std::vector<int32_t> ties(static_cast<size_t>(n) * kTies, -1);
+  std::vector<int32_t> tie_count(n, 0);
   auto find_heat = [&](bool use_visibility) {
     parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
-      std::vector<std::pair<double, int32_t>> order(nb);
+      std::vector<double> dist(nb);
+      std::vector<Vec3> closest(nb);
       for (int64_t v = begin; v < end; ++v) {
-        for (int32_t b = 0; b < nb; ++b)
-          order[b] = {norm(sub(closest_on_segment(p[v], heads[b], tails[b]), p[v])), b};
-        std::sort(order.begin(), order.end());
+        double mindist = 1e300;
+        for (int32_t b = 0; b < nb; ++b) {
+          dist[b] = source_distance(v, b, &closest[b]);
+          mindist = std::min(mindist, dist[b]);
+        }
         heat[v] = 0.0;
         nearest[v] = -1;
-        for (const auto& [dist, b] : order) {
-          const Vec3 q = closest_on_segment(p[v], heads[b], tails[b]);
-          if (use_visibility &&
-              bvh.blocked(p[v], sub(q, p[v]), 1e-6, 1.0 - 1e-6, static_cast<int32_t>(v)))
+        tie_count[v] = 0;
+        const double limit = mindist * (1 + 1e-4) + 1e-12 * diag;
+        for (int32_t b = 0; b < nb && tie_count[v] < kTies; ++b) {
+          if (dist[b] > limit) continue;
+          if (use_visibility && bvh.blocked(p[v], sub(closest[b], p[v]), 1e-6, 1.0 - 1e-6,
+                                            static_cast<int32_t>(v)))
             continue;
-          const double dd = std::max(dist, 1e-4 * diag);
+          if (nearest[v] < 0) nearest[v] = b;
+          ties[static_cast<size_t>(v) * kTies + tie_count[v]++] = b;
+        }
+        if (nearest[v] >= 0) {
+          const double dd = std::max(mindist, 1e-4 * diag);
           heat[v] = kHeat / (dd * dd);
-          nearest[v] = b;
-          break;
         }
       }
     });
@@ -412,7 +588,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   for (int32_t v = 0; v < n; ++v) {
     mass[v] = std::max(mass[v], 1e-6 * mean_mass);
     // Vertices outside the solve keep an identity row.
-    const double value = solved[v] ? diagonal[v] + mass[v] * heat[v] : 1.0;
+    const double value = solved[v] ? diagonal[v] + mass[v] * heat[v] * tie_count[v] : 1.0;
     entries.emplace_back(v, v, value);
   }
   Eigen::SparseMatrix<double> A(n, n);
@@ -426,17 +602,30 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
 
   // --- one solve per bone, in parallel -----------------------------------------
   std::vector<float> w(static_cast<size_t>(n) * nb, 0.0f);  // vertex-major
-  parallel_for(nb, 1, d.threads, [&](int64_t begin, int64_t end) {
-    Eigen::VectorXd rhs(n), x(n);
-    for (int64_t b = begin; b < end; ++b) {
-      for (int32_t v = 0; v < n; ++v)
-        rhs[v] = solved[v] && nearest[v] == b ? mass[v] * heat[v] : 0.0;
-      x = solver.solve(rhs);
-      for (int32_t v = 0; v < n; ++v)
-        w[static_cast<size_t>(v) * nb + b] =
-            solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, x[v]))) : 0.0f;
-    }
-  });
+  {
+    // All bones of a thread in one multi-column solve: the factor is read once
+    // per block of bones, not once per bone.
+    const int64_t threads = std::max<int64_t>(1, std::min<int64_t>(nb, default_thread_count()));
+    const int64_t per = (nb + threads - 1) / threads;
+    parallel_for(threads, 1, d.threads, [&](int64_t begin, int64_t end) {
+      for (int64_t block = begin; block < end; ++block) {
+        const int64_t b0 = block * per, b1 = std::min<int64_t>(nb, b0 + per);
+        if (b0 >= b1) continue;
+        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, b1 - b0);
+        for (int32_t v = 0; v < n; ++v) {
+          if (!solved[v]) continue;
+          const int32_t* t = &ties[static_cast<size_t>(v) * kTies];
+          for (int j = 0; j < tie_count[v]; ++j)
+            if (t[j] >= b0 && t[j] < b1) rhs(v, t[j] - b0) = mass[v] * heat[v];
+        }
+        const Eigen::MatrixXd x = solver.solve(rhs);
+        for (int32_t v = 0; v < n; ++v)
+          for (int64_t b = b0; b < b1; ++b)
+            w[static_cast<size_t>(v) * nb + b] =
+                solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, x(v, b - b0)))) : 0.0f;
+      }
+    });
+  }
 
   // --- optional smoothing over edges -------------------------------------------
   if (d.smoothing > 0 && !tris.empty()) {
