@@ -81,6 +81,11 @@ if(SKINKIT_XVFB_RUN)
             ${CMAKE_SOURCE_DIR}/blend_fixtures/02_twist_forearm.blend
             ${CMAKE_CURRENT_SOURCE_DIR}/ui/test_compare_ui.py)
   set_tests_properties(ui_compare PROPERTIES LABELS ui TIMEOUT 400)
+  add_test(NAME ui_panel_fit
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ui/run_ui_test.sh ${SKINKIT_BLENDER} ${CMAKE_BINARY_DIR}
+            ${CMAKE_SOURCE_DIR}/blend_fixtures/02_twist_forearm.blend
+            ${CMAKE_CURRENT_SOURCE_DIR}/ui/test_panel_fit.py)
+  set_tests_properties(ui_panel_fit PROPERTIES LABELS ui TIMEOUT 400)
 else()
   message(STATUS "xvfb-run not found: UI tests not registered")
 endif()

@@ -204,3 +204,62 @@ def action_fcurves(id_block):
         return None
     return [fc for layer in action.layers for strip in layer.strips
             for bag in strip.channelbags for fc in bag.fcurves]
+
+
+def ui_scale(context=None):
+    """The factor Blender's UI draws at (resolution scale times the display's
+    DPI, as `system.ui_scale` gives it in every version)."""
+    prefs = (context or bpy.context).preferences
+    return float(getattr(prefs.system, "ui_scale", 1.0) or 1.0)
+
+
+def ui_text_width(text, context=None):
+    """Width in pixels of text in the UI's widget font at the current scale
+    (blf.size took a DPI argument before 4.0)."""
+    import blf
+    prefs = (context or bpy.context).preferences
+    points = 11.0
+    styles = getattr(prefs, "ui_styles", None)
+    if styles:
+        points = float(styles[0].widget.points)
+    if VERSION < (4, 0, 0):
+        blf.size(0, points, int(round(72 * ui_scale(context))))
+    else:
+        blf.size(0, points * ui_scale(context))
+    return blf.dimensions(0, text)[0]
+
+
+def content_width(context):
+    """The width a panel's layout gets in the Properties editor: its region's
+    width less the margins of the region and the panel (17 and 18 pixels at
+    scale 1, as 3.4's window draws them)."""
+    region = getattr(context, "region", None)
+    width = region.width if region is not None else 300
+    return width - 34 * ui_scale(context)
+
+
+def wrap(text, width, context):
+    """text as lines that each fit `width` pixels in the UI font."""
+    lines, line = [], ""
+    for word in text.split():
+        candidate = (line + " " + word).strip()
+        if line and ui_text_width(candidate, context) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = candidate
+    if line:
+        lines.append(line)
+    return lines
+
+
+def note(layout, context, text, icon, box=True, width=None):
+    """A sentence in a panel (or a dialog `width` wide), wrapped to its width,
+    in a box by default."""
+    scale = ui_scale(context)
+    width = content_width(context) if width is None else width * scale
+    width -= (30 if box else 20) * scale + 20 * scale  # the box and text margins, the icon
+    col = (layout.box() if box else layout).column(align=True)
+    col.scale_y = 0.8
+    for i, line in enumerate(wrap(text, width, context)):
+        col.label(text=line, icon=icon if i == 0 else 'BLANK1')

@@ -57,15 +57,17 @@ def _compare_style_changed(self, context):
 
 
 COMPARE_STYLE_ITEMS = [
-    ('NONE', "No Overlay", "Only the heat map and the figures (and the side-by-side copy)"),
+    ('NONE', "No Overlay", "Nothing drawn over the mesh: only the heat map, the figures and "
+             "the side-by-side copy"),
     ('WIRE', "Wireframe", "The second method drawn as a wireframe in front of the mesh"),
     ('TRANSLUCENT', "Translucent", "The second method drawn as a translucent surface in the "
                     "chosen colour and opacity"),
 ]
 
 HEAT_ITEMS = [
-    ('NONE', "None", "No heat map"),
-    ('DIFFERENCE', "Difference", "Per-vertex distance between the two methods"),
+    ('NONE', "None", "No heat map: the mesh keeps its colours"),
+    ('DIFFERENCE', "Difference", "How far apart the two methods put each vertex: blue where "
+                   "they agree, red where they differ most"),
     ('STRESS', "Stress", "Change of the surface area around each vertex against rest, current "
                "method: blue where it shrinks (collapse), red where it grows (bulge, stretch)"),
 ]
@@ -87,7 +89,9 @@ def _ik_toggled(self, context):
 
 class SkinKitIKChain(bpy.types.PropertyGroup):
     """A two-bone IK chain of an armature; `name` labels it."""
-    enabled: BoolProperty(name="Enabled", default=True, update=_ik_toggled)
+    enabled: BoolProperty(name="Enabled", default=True, update=_ik_toggled,
+                          description="Solve this chain live; off, its bones keep their own "
+                                      "(FK) pose")
     upper: StringProperty(name="Upper", description="The chain's first bone (thigh, upper arm)",
                           update=_ik_toggled)
     lower: StringProperty(name="Lower", description="Its child (shin, forearm)", update=_ik_toggled)
@@ -96,10 +100,14 @@ class SkinKitIKChain(bpy.types.PropertyGroup):
     target: PointerProperty(name="Target", type=bpy.types.Object, update=_ik_changed,
                             description="What the effector reaches for (an object, or a bone of "
                                         "an armature with Target Bone)")
-    target_bone: StringProperty(name="Target Bone", update=_ik_changed)
+    target_bone: StringProperty(name="Target Bone", update=_ik_changed,
+                                description="The bone of the target armature that the effector "
+                                            "reaches for (empty: the armature object itself)")
     pole: PointerProperty(name="Pole", type=bpy.types.Object, update=_ik_changed,
                           description="The knee or elbow points towards it")
-    pole_bone: StringProperty(name="Pole Bone", update=_ik_changed)
+    pole_bone: StringProperty(name="Pole Bone", update=_ik_changed,
+                              description="The bone of the pole armature that the knee or elbow "
+                                          "points towards (empty: the armature object itself)")
     pole_angle: FloatProperty(name="Pole Angle", default=0.0, subtype='ANGLE', update=_ik_changed,
                               description="Turns the bend plane about the root-target line")
     soften: FloatProperty(name="Soften", default=0.0, min=0.0, max=1.0, subtype='FACTOR',
@@ -114,35 +122,48 @@ class SkinKitIKChain(bpy.types.PropertyGroup):
 
 
 KERNEL_ITEMS = [
-    ('GAUSSIAN', "Gaussian", "exp(-(d/r)^2): local, smooth"),
-    ('THIN_PLATE', "Thin Plate", "d^2 log d: smooth, global"),
-    ('MULTIQUADRIC', "Multiquadric", "sqrt(1 + (d/r)^2)"),
-    ('LINEAR', "Linear", "d: the simplest, creased at the samples"),
+    ('GAUSSIAN', "Gaussian", "Smooth and local: the corrective fades out within Radius of its "
+                 "pose"),
+    ('THIN_PLATE', "Thin Plate", "Smooth and broad: every sculpted pose blends into every "
+                   "other; Radius is not used"),
+    ('MULTIQUADRIC', "Multiquadric", "Smooth and broad, softened near each pose by Radius"),
+    ('LINEAR', "Linear", "The simplest blend, by straight distance between poses, with a "
+               "crease at each sculpted pose"),
 ]
 READER_ITEMS = [
-    ('BOTH', "Rotation", "The drivers' whole local rotation"),
-    ('SWING', "Swing", "Only where the bones point (twist about the bone ignored)"),
-    ('TWIST', "Twist", "Only the twist about each bone's length"),
+    ('BOTH', "Rotation", "The driver bones' whole rotation: where they point and their twist"),
+    ('SWING', "Swing", "Only where the driver bones point; twisting them does not change the "
+              "corrective"),
+    ('TWIST', "Twist", "Only the twist of each driver bone about its length"),
 ]
 
 
 class SkinKitCorrectiveDriver(bpy.types.PropertyGroup):
     """A driver bone (`name`) and its local rotation at the corrective's pose."""
     rotation: FloatVectorProperty(name="Rotation", size=4, default=(1.0, 0.0, 0.0, 0.0),
-                                  subtype='QUATERNION', update=_method_changed)
+                                  subtype='QUATERNION', update=_method_changed,
+                                  description="The bone's rotation at the corrective's pose "
+                                              "(relative to its parent)")
 
 
 class SkinKitCorrective(bpy.types.PropertyGroup):
     """A pose-space corrective; its delta is the shape key 'SkinKit: <name>'."""
-    mute: BoolProperty(name="Mute", default=False, update=_method_changed)
-    drivers: CollectionProperty(type=SkinKitCorrectiveDriver)
-    kernel: EnumProperty(name="Kernel", items=KERNEL_ITEMS, default='GAUSSIAN',
-                         update=_method_changed)
+    mute: BoolProperty(name="Mute", default=False, update=_method_changed,
+                       description="Turn this corrective off (its sculpted shape is kept)")
+    drivers: CollectionProperty(type=SkinKitCorrectiveDriver, name="Drivers",
+                                description="The bones whose rotation turns the corrective on")
+    kernel: EnumProperty(name="Falloff", items=KERNEL_ITEMS, default='GAUSSIAN',
+                         update=_method_changed,
+                         description="How the corrective fades between its pose and the others")
     radius: FloatProperty(name="Radius", default=0.0, min=0.0, subtype='ANGLE',
                           update=_method_changed,
-                          description="Kernel width in rotation angle; 0: from the samples")
-    reader: EnumProperty(name="Reader", items=READER_ITEMS, default='BOTH',
-                         update=_method_changed)
+                          description="How far the driver bones turn from the pose before the "
+                                      "corrective fades (0: chosen from the distances between "
+                                      "the sculpted poses)")
+    reader: EnumProperty(name="Reads", items=READER_ITEMS, default='BOTH',
+                         update=_method_changed,
+                         description="What of the driver bones' rotation turns the corrective "
+                                     "on")
 
 
 class SkinKitBone(bpy.types.PropertyGroup):
@@ -164,7 +185,7 @@ class SkinKitSettings(bpy.types.PropertyGroup):
         update=_method_changed)
     smooth_pruning: BoolProperty(
         name="Smooth Pruning", default=False,
-        description="With Max Influences: subtract the largest dropped weight before "
+        description="With an Influence Limit: subtract the largest dropped weight before "
                     "renormalizing, so that limiting influences does not crease the surface. "
                     "Takes effect at the next bind")
     compare: BoolProperty(
@@ -174,10 +195,11 @@ class SkinKitSettings(bpy.types.PropertyGroup):
     compare_method: EnumProperty(name="With", items=METHOD_ITEMS, default='DQS',
                                  description="The method to compare the current one with",
                                  update=_method_changed)
-    compare_style: EnumProperty(name="Overlay", items=COMPARE_STYLE_ITEMS, default='WIRE',
-                                update=_compare_style_changed)
+    compare_style: EnumProperty(name="Overlay", items=COMPARE_STYLE_ITEMS, default='NONE',
+                                update=_compare_style_changed,
+                                description="How the second method is drawn over the mesh")
     compare_color: FloatVectorProperty(
-        name="Color", subtype='COLOR', size=4, min=0.0, max=1.0, default=(1.0, 0.4, 0.05, 0.5),
+        name="Color", subtype='COLOR', size=4, min=0.0, max=1.0, default=(0.85, 0.25, 1.0, 0.5),
         description="Colour (and, for Translucent, opacity) of the second method",
         update=_compare_style_changed)
     compare_side_by_side: BoolProperty(
@@ -188,7 +210,10 @@ class SkinKitSettings(bpy.types.PropertyGroup):
         description="Where the side-by-side copy goes, in the mesh's local space",
         update=_compare_style_changed)
     compare_heat: EnumProperty(name="Heat Map", items=HEAT_ITEMS, default='DIFFERENCE',
-                               update=_method_changed)
+                               update=_method_changed,
+                               description="Colour the mesh by the difference between the two "
+                                           "methods, or by where the current one squashes and "
+                                           "stretches (Show Heat in Viewport to see it)")
     compare_auto_range: BoolProperty(
         name="Auto Range", default=True, update=_method_changed,
         description="Scale the heat map to this frame's largest value")
@@ -196,36 +221,51 @@ class SkinKitSettings(bpy.types.PropertyGroup):
         name="Range", default=0.01, min=1e-6, soft_max=1.0, precision=4,
         description="The value shown as the hottest colour (Difference: a distance; Stress: "
                     "a relative area change)", update=_method_changed)
-    compare_object: PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
-    correctives: CollectionProperty(type=SkinKitCorrective)
-    corrective_active: IntProperty(options={'HIDDEN'})
+    compare_object: PointerProperty(type=bpy.types.Object, options={'HIDDEN'},
+                                    description="The companion object holding the second method")
+    correctives: CollectionProperty(type=SkinKitCorrective, name="Correctives",
+                                    description="Shapes sculpted for poses, applied before "
+                                                "skinning")
+    corrective_active: IntProperty(options={'HIDDEN'},
+                                   description="The corrective selected in the list")
     corrective_revision: IntProperty(options={'HIDDEN'},
                                      description="Bumped when a corrective's shape key is written")
     corrective_sculpt: PointerProperty(type=bpy.types.Object, options={'HIDDEN'},
                                        description="The posed copy being sculpted")
     corrective_editing: StringProperty(options={'HIDDEN'},
                                        description="The corrective the sculpt replaces")
-    ik_chains: CollectionProperty(type=SkinKitIKChain)
-    ik_active: IntProperty(options={'HIDDEN'})
+    ik_chains: CollectionProperty(type=SkinKitIKChain, name="IK Chains",
+                                  description="Two-bone IK chains solved live on this armature")
+    ik_active: IntProperty(options={'HIDDEN'}, description="The IK chain selected in the list")
     cor_key: StringProperty(options={'HIDDEN'},
                             description="Hash of the inputs of the cached COR centers")
-    cor_fallbacks: IntProperty(options={'HIDDEN'})
+    cor_fallbacks: IntProperty(options={'HIDDEN'},
+                               description="Vertices skinned as Linear Blend by Center of Rotation")
     max_influences: IntProperty(
-        name="Max Influences", default=0, min=0, max=64,
-        description="Keep only this many heaviest influences per vertex (0 keeps all, as the "
-                    "Armature modifier does; each B-Bone segment joint counts as one). Takes "
-                    "effect at the next bind")
+        name="Influence Limit", default=0, min=0, max=64,
+        description="Bones that may move each vertex, the heaviest kept (0: every bone with a "
+                    "weight, as the Armature modifier; each B-Bone segment joint counts as "
+                    "one). Takes effect at the next bind")
 
     # Binding state, written by skinkit.bind and cleared by skinkit.unbind.
-    bound: BoolProperty(name="Bound", default=False, options={'HIDDEN'})
+    bound: BoolProperty(name="Bound", default=False, options={'HIDDEN'},
+                        description="Whether SkinKit deforms this mesh")
     armature: PointerProperty(name="Armature", type=bpy.types.Object, poll=_is_armature,
-                              options={'HIDDEN'}, update=_armature_changed)
-    bones: CollectionProperty(type=SkinKitBone, options={'HIDDEN'})
-    armature_modifier: StringProperty(options={'HIDDEN'})
-    deformer_modifier: StringProperty(options={'HIDDEN'})
-    saved_show_viewport: BoolProperty(options={'HIDDEN'})
-    saved_show_render: BoolProperty(options={'HIDDEN'})
-    vertex_count: IntProperty(options={'HIDDEN'})
+                              options={'HIDDEN'}, update=_armature_changed,
+                              description="The armature the mesh is bound to")
+    bones: CollectionProperty(type=SkinKitBone, options={'HIDDEN'},
+                              description="The bones the mesh is bound to")
+    armature_modifier: StringProperty(options={'HIDDEN'},
+                                      description="The Armature modifier SkinKit turned off")
+    deformer_modifier: StringProperty(options={'HIDDEN'},
+                                      description="SkinKit's own modifier")
+    saved_show_viewport: BoolProperty(options={'HIDDEN'},
+                                      description="The Armature modifier's viewport toggle "
+                                                  "before Bind")
+    saved_show_render: BoolProperty(options={'HIDDEN'},
+                                    description="The Armature modifier's render toggle before "
+                                                "Bind")
+    vertex_count: IntProperty(options={'HIDDEN'}, description="Vertices at bind time")
     topology: StringProperty(options={'HIDDEN'},
                              description="Hash of the mesh topology at bind time")
 

@@ -3,6 +3,7 @@
 
 import bpy
 
+from ... import compat
 from ...errors import UserError
 from . import auto_weights
 
@@ -12,10 +13,13 @@ class SKINKIT_OT_auto_weights(bpy.types.Operator):
     bl_label = "Automatic Weights"
     bl_options = {'REGISTER', 'UNDO'}
 
-    max_influences: bpy.props.IntProperty(name="Max Influences", default=4, min=1, max=32,
-                                          description="Bones per vertex at most")
+    max_influences: bpy.props.IntProperty(
+        name="Bones per Vertex", default=4, min=1, max=32,
+        description="How many bones may weight each vertex, at most (the weights written "
+                    "here; the SkinKit panel's Influence Limit is applied at bind)")
     smoothing: bpy.props.IntProperty(name="Smoothing", default=0, min=0, max=50,
-                                     description="Smoothing passes over the weights")
+                                     description="Passes that smooth the weights over the "
+                                                 "surface (0: none)")
     only_selected: bpy.props.BoolProperty(name="Selected Bones Only", default=False,
                                           description="Weight only the selected deform bones")
     keep_locked: bpy.props.BoolProperty(name="Keep Locked Groups", default=True,
@@ -29,9 +33,37 @@ class SKINKIT_OT_auto_weights(bpy.types.Operator):
         obj = context.object
         return obj is not None and obj.type == 'MESH' and obj.mode in {'OBJECT', 'WEIGHT_PAINT'}
 
+    def invoke(self, context, event):
+        # Painted weights would be replaced: confirm, with the options.
+        replaced = [g.name for o in self._objects(context) for g in o.vertex_groups
+                    if not (self.keep_locked and g.lock_weight)]
+        if replaced:
+            self._replaced = len(replaced)
+            return context.window_manager.invoke_props_dialog(self, width=320)
+        return self.execute(context)
+
+    def draw(self, context):
+        layout = self.layout
+        if getattr(self, "_replaced", 0):
+            compat.note(layout, context, "The mesh has weights: this replaces those of the "
+                        "deform bones%s." % (" (locked groups are kept)" if self.keep_locked
+                                             else ""), 'ERROR', box=False, width=320)
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        col = layout.column()
+        col.prop(self, "max_influences")
+        col.prop(self, "smoothing")
+        col.prop(self, "only_selected")
+        col.prop(self, "keep_locked")
+        col.prop(self, "mirror_x")
+
+    @staticmethod
+    def _objects(context):
+        return [context.object] + [o for o in getattr(context, "selected_objects", [])
+                                   if o.type == 'MESH' and o != context.object]
+
     def execute(self, context):
-        objects = [context.object] + [o for o in getattr(context, "selected_objects", [])
-                                      if o.type == 'MESH' and o != context.object]
+        objects = self._objects(context)
         done, failed = [], []
         for obj in objects:
             try:

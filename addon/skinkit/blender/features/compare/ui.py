@@ -65,6 +65,7 @@ class SKINKIT_PT_compare(bpy.types.Panel):
     bl_region_type = 'WINDOW'
     bl_context = "modifier"
     bl_parent_id = "SKINKIT_PT_skinning"
+    bl_options = {'DEFAULT_CLOSED'}
 
     @classmethod
     def poll(cls, context):
@@ -76,47 +77,56 @@ class SKINKIT_PT_compare(bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
         obj = context.object
         s = obj.skinkit
         layout.active = s.compare
-        layout.prop(s, "compare_method")
-        row = layout.row(align=True)
-        row.prop(s, "compare_style", text="")
-        row.prop(s, "compare_color", text="")
-        row = layout.row(align=True)
-        row.prop(s, "compare_side_by_side")
-        sub = row.row(align=True)
-        sub.active = s.compare_side_by_side
-        sub.prop(s, "compare_offset", text="")
-        layout.prop(s, "compare_heat")
+        col = layout.column()
+        col.prop(s, "compare_method")
+        col.prop(s, "compare_style")
+        if s.compare_style != 'NONE' or s.compare_side_by_side:
+            col.prop(s, "compare_color")
+        col.prop(s, "compare_side_by_side")
+        if s.compare_side_by_side:
+            col.prop(s, "compare_offset")
+        col = layout.column()
+        col.prop(s, "compare_heat")
         if s.compare_heat != 'NONE':
-            row = layout.row(align=True)
-            row.prop(s, "compare_auto_range")
-            sub = row.row(align=True)
+            col.prop(s, "compare_auto_range")
+            sub = col.column()
             sub.active = not s.compare_auto_range
             sub.prop(s, "compare_range")
         fig = compare.figures.get(obj.name)
-        if not s.compare or fig is None:
-            return
+        if s.compare and fig is not None:
+            col = layout.column(align=True)
+            for line in figure_lines(s, fig):
+                col.label(text=line)
         col = layout.column(align=True)
-        if fig.heat_mode == 'DIFFERENCE':
-            col.label(text="Heat: blue 0 to red %.4g (distance)" % fig.heat_scale, icon='COLOR')
-        elif fig.heat_mode == 'STRESS':
-            col.label(text="Heat: blue -%.1f%% .. white 0 .. red +%.1f%% (area)"
-                      % (100 * fig.heat_scale, 100 * fig.heat_scale), icon='COLOR')
-        for method in (s.method, s.compare_method):
-            v = fig.volume.get(method)
-            col.label(text="Volume %s: %s" % (_METHOD_NAMES.get(method, method),
-                                             "open mesh" if v is None else "%+.2f%%" % v))
-        col.label(text="Distance: max %.4g (%.2f%% of size), mean %.4g"
-                  % (fig.max_distance, 100 * fig.max_distance / max(fig.diagonal, 1e-12),
-                     fig.mean_distance))
-        row = layout.row(align=True)
-        row.operator("skinkit.compare_select", icon='RESTRICT_SELECT_OFF')
-        row.operator("skinkit.compare_show_heat", icon='SHADING_SOLID')
+        col.operator("skinkit.compare_show_heat", icon='SHADING_SOLID')
+        col.operator("skinkit.compare_select", icon='RESTRICT_SELECT_OFF')
 
 
-_METHOD_NAMES = {'LBS': "Linear", 'DQS': "Dual Quat", 'BLEND': "Blend", 'COR': "CoR"}
+def figure_lines(s, fig):
+    """The live figures, one short line each."""
+    lines = []
+    if fig.heat_mode == 'DIFFERENCE':
+        lines.append("Heat: blue 0, red %.4g" % fig.heat_scale)
+    elif fig.heat_mode == 'STRESS':
+        lines.append("Heat: blue -%.1f%%, red +%.1f%% area"
+                     % (100 * fig.heat_scale, 100 * fig.heat_scale))
+    for method in (s.method, s.compare_method):
+        v = fig.volume.get(method)
+        lines.append("Volume, %s: %s" % (_METHOD_NAMES.get(method, method),
+                                         "open mesh" if v is None else "%+.2f%%" % v))
+    lines.append("Distance, largest: %.4g (%.2f%% of size)"
+                 % (fig.max_distance, 100 * fig.max_distance / max(fig.diagonal, 1e-12)))
+    lines.append("Distance, mean: %.4g" % fig.mean_distance)
+    return lines
+
+
+_METHOD_NAMES = {'LBS': "Linear Blend", 'DQS': "Dual Quaternion", 'BLEND': "Blend",
+                 'COR': "Center of Rot."}
 
 
 CLASSES = (SKINKIT_OT_compare_select, SKINKIT_OT_compare_show_heat, SKINKIT_PT_compare)

@@ -9,6 +9,7 @@ import numpy as np
 
 from ....core import psd
 from ....core.mirror import mirror_name, mirror_partners
+from ... import compat
 from ...data import correctives
 from ...data.mesh import rest_positions
 from ...deformer import live
@@ -27,10 +28,60 @@ def _bound_mesh(context):
     return None
 
 
+def sculpt_source(context, obj):
+    """The bound mesh whose corrective obj is the sculpt copy of, or None."""
+    if obj is None or obj.type != 'MESH' or obj.skinkit.bound:
+        return None
+    scene = getattr(context, "scene", None)
+    for o in (scene.objects if scene is not None else ()):
+        if o.type == 'MESH' and o.skinkit.bound and o.skinkit.corrective_sculpt == obj:
+            return o
+    return None
+
+
+def _object_mode(context):
+    active = context.view_layer.objects.active
+    if active is not None and active.mode != 'OBJECT':
+        bpy.ops.object.mode_set(mode='OBJECT')
+
+
 def _select_only(context, obj):
+    """Selects obj alone and makes it active (after leaving any other mode;
+    call before deleting an object the context may still name)."""
+    _object_mode(context)
     for o in context.view_layer.objects:
         o.select_set(o == obj)
     context.view_layer.objects.active = obj
+
+
+# The copy's positions when it was made: Apply compares against them.
+_START = "skinkit_sculpt_start"
+
+
+def _sculpted(copy):
+    """Whether copy's vertices moved since Sculpt made it (True when that
+    cannot be told: the start positions are missing or the count changed)."""
+    attr = copy.data.attributes.get(_START)
+    if attr is None or len(attr.data) != len(copy.data.vertices):
+        return True
+    start = np.empty(len(attr.data) * 3, dtype=np.float32)
+    attr.data.foreach_get("vector", start)
+    now = rest_positions(copy.data)
+    start = start.reshape(-1, 3)
+    size = float(np.linalg.norm(start.max(0) - start.min(0))) if len(start) else 0.0
+    return bool(len(now) and np.abs(now - start).max() > 1e-6 * max(size, 1e-12))
+
+
+def _remove_copy(obj):
+    copy = obj.skinkit.corrective_sculpt
+    obj.skinkit.corrective_sculpt = None
+    obj.skinkit.corrective_editing = ""
+    if copy is None:
+        return
+    mesh = copy.data
+    bpy.data.objects.remove(copy)
+    if mesh.users == 0:
+        bpy.data.meshes.remove(mesh)
 
 
 def _positions_in(obj, other):
@@ -176,10 +227,20 @@ class SKINKIT_OT_corrective_sculpt(bpy.types.Operator):
         for collection in obj.users_collection:
             collection.objects.link(copy)
         copy.matrix_world = obj.matrix_world.copy()
+        start = compat.float_vector_attribute(mesh, _START)
+        start.data.foreach_set("vector", rest_positions(mesh).reshape(-1))
         obj.skinkit.corrective_sculpt = copy
         _select_only(context, copy)
-        self.report({'INFO'}, "Sculpt '%s', then press Apply Corrective" % copy.name)
+        self.report({'INFO'}, "Sculpt '%s', then Apply (its SkinKit panel or the 3D view's "
+                    "header)" % copy.name)
         return {'FINISHED'}
+
+    def invoke(self, context, event):
+        # From a click: straight into Sculpt Mode on the copy.
+        result = self.execute(context)
+        if result == {'FINISHED'} and context.object is not None:
+            bpy.ops.object.mode_set(mode='SCULPT')
+        return result
 
 
 class SKINKIT_OT_corrective_apply(bpy.types.Operator):
@@ -198,6 +259,10 @@ class SKINKIT_OT_corrective_apply(bpy.types.Operator):
         copy = obj.skinkit.corrective_sculpt
         if copy.mode != 'OBJECT':
             bpy.ops.object.mode_set(mode='OBJECT')
+        if not _sculpted(copy):
+            self.report({'ERROR'}, "Nothing is sculpted on '%s' yet: sculpt it first, or "
+                        "Cancel" % copy.name)
+            return {'CANCELLED'}
         name = obj.skinkit.corrective_editing or _unique_name(obj, "Corrective")
         editing = obj.skinkit.corrective_editing
         drivers = ([d.name for d in obj.skinkit.correctives[editing].drivers]
@@ -207,14 +272,68 @@ class SKINKIT_OT_corrective_apply(bpy.types.Operator):
         except UserError as e:
             self.report({'ERROR'}, str(e))
             return {'CANCELLED'}
-        mesh = copy.data
-        bpy.data.objects.remove(copy)
-        if mesh.users == 0:
-            bpy.data.meshes.remove(mesh)
-        obj.skinkit.corrective_sculpt = None
-        obj.skinkit.corrective_editing = ""
+        _object_mode(context)
+        _remove_copy(obj)
         _select_only(context, obj)
         self.report({'INFO'}, "Corrective '%s' applied" % name)
+        return {'FINISHED'}
+
+
+class SKINKIT_OT_corrective_cancel(bpy.types.Operator):
+    """Delete the sculpt copy without making a corrective, and select the mesh again"""
+    bl_idname = "skinkit.corrective_cancel"
+    bl_label = "Cancel"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = _bound_mesh(context)
+        return obj is not None and obj.skinkit.corrective_sculpt is not None
+
+    def execute(self, context):
+        obj = _bound_mesh(context)
+        _object_mode(context)
+        name = obj.skinkit.corrective_sculpt.name
+        _remove_copy(obj)
+        _select_only(context, obj)
+        self.report({'INFO'}, "Sculpt '%s' deleted, no corrective made" % name)
+        return {'FINISHED'}
+
+
+class SKINKIT_OT_corrective_back(bpy.types.Operator):
+    """Select the rigged mesh again, keeping the sculpt copy to come back to (Apply and Cancel are then in the mesh's SkinKit panel)"""
+    bl_idname = "skinkit.corrective_back"
+    bl_label = "Back to Rig"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        return sculpt_source(context, context.object) is not None
+
+    def execute(self, context):
+        _select_only(context, sculpt_source(context, context.object))
+        return {'FINISHED'}
+
+
+class SKINKIT_OT_corrective_resume(bpy.types.Operator):
+    """Select the sculpt copy again and go on sculpting it"""
+    bl_idname = "skinkit.corrective_resume"
+    bl_label = "Sculpt"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return (obj is not None and obj.type == 'MESH' and obj.skinkit.bound
+                and obj.skinkit.corrective_sculpt is not None)
+
+    def execute(self, context):
+        _select_only(context, context.object.skinkit.corrective_sculpt)
+        return {'FINISHED'}
+
+    def invoke(self, context, event):
+        self.execute(context)
+        bpy.ops.object.mode_set(mode='SCULPT')
         return {'FINISHED'}
 
 
@@ -367,23 +486,93 @@ class SKINKIT_PT_correctives(bpy.types.Panel):
         col = row.column(align=True)
         col.operator("skinkit.corrective_remove", icon='REMOVE', text="")
         col.operator("skinkit.corrective_mirror", icon='MOD_MIRROR', text="")
-        row = layout.row(align=True)
         if s.corrective_sculpt is None:
-            row.operator("skinkit.corrective_sculpt", icon='SCULPTMODE_HLT', text="Sculpt for Pose")
+            row = layout.row(align=True)
+            row.operator("skinkit.corrective_sculpt", icon='SCULPTMODE_HLT', text="Sculpt Pose")
             row.operator("skinkit.corrective_edit", icon='GREASEPENCIL', text="Edit")
-        else:
-            row.operator("skinkit.corrective_apply", icon='CHECKMARK')
         if 0 <= s.corrective_active < len(s.correctives):
             c = s.correctives[s.corrective_active]
             col = layout.column()
+            col.use_property_split = True
+            col.use_property_decorate = False
             col.prop(c, "kernel")
-            col.prop(c, "radius")
+            sub = col.column()
+            sub.active = c.kernel != 'THIN_PLATE'
+            sub.prop(c, "radius")
+            if c.radius == 0 and c.kernel != 'THIN_PLATE':
+                sub.label(text="0: from the sculpted poses")
             col.prop(c, "reader")
-            col.label(text="Drivers: " + ", ".join(d.name for d in c.drivers))
+            compat.note(layout, context, "Drivers: " + (", ".join(d.name for d in c.drivers)
+                                                        or "none"), 'BONE_DATA', box=False)
 
 
-CLASSES = (SKINKIT_UL_correctives, SKINKIT_PT_correctives, SKINKIT_OT_add_corrective,
-           SKINKIT_OT_corrective_sculpt, SKINKIT_OT_corrective_apply, SKINKIT_OT_corrective_edit,
+def draw_pending(layout, context, obj):
+    """On the rigged mesh while its sculpt copy waits: what to do next."""
+    copy = obj.skinkit.corrective_sculpt
+    if copy is None:
+        return
+    compat.note(layout, context, "'%s' waits to become a corrective." % copy.name,
+                'SCULPTMODE_HLT')
+    row = layout.row(align=True)
+    row.operator("skinkit.corrective_apply", icon='CHECKMARK', text="Apply")
+    row.operator("skinkit.corrective_cancel", icon='X', text="Cancel")
+    row.operator("skinkit.corrective_resume", icon='SCULPTMODE_HLT', text="Sculpt")
+
+
+class SKINKIT_PT_corrective_sculpt(bpy.types.Panel):
+    """The sculpt copy's own panel: Apply, Cancel, Back to Rig"""
+    bl_label = "SkinKit Corrective"
+    bl_idname = "SKINKIT_PT_corrective_sculpt"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "modifier"
+
+    @classmethod
+    def poll(cls, context):
+        return sculpt_source(context, context.object) is not None
+
+    def draw(self, context):
+        layout = self.layout
+        source = sculpt_source(context, context.object)
+        editing = source.skinkit.corrective_editing
+        compat.note(layout, context, "Sculpt this copy of '%s' as it should look in this pose, "
+                    "then Apply: %s." % (source.name, "'%s' is replaced" % editing if editing
+                                         else "a new corrective is made"), 'INFO')
+        draw_sculpt_buttons(layout)
+
+
+def draw_sculpt_buttons(layout):
+    col = layout.column(align=True)
+    col.operator("skinkit.corrective_apply", icon='CHECKMARK', text="Apply")
+    row = col.row(align=True)
+    row.operator("skinkit.corrective_cancel", icon='X', text="Cancel")
+    row.operator("skinkit.corrective_back", icon='LOOP_BACK', text="Back to Rig")
+
+
+def draw_view3d_header(self, context):
+    """In the 3D view's header while the sculpt copy is active."""
+    if sculpt_source(context, context.object) is None:
+        return
+    row = self.layout.row(align=True)
+    row.operator("skinkit.corrective_apply", icon='CHECKMARK', text="Apply Corrective")
+    row.operator("skinkit.corrective_cancel", icon='X', text="Cancel")
+    row.operator("skinkit.corrective_back", icon='LOOP_BACK', text="Back to Rig")
+
+
+CLASSES = (SKINKIT_UL_correctives, SKINKIT_PT_corrective_sculpt, SKINKIT_PT_correctives,
+           SKINKIT_OT_add_corrective, SKINKIT_OT_corrective_sculpt, SKINKIT_OT_corrective_apply,
+           SKINKIT_OT_corrective_cancel, SKINKIT_OT_corrective_back,
+           SKINKIT_OT_corrective_resume, SKINKIT_OT_corrective_edit,
            SKINKIT_OT_corrective_remove, SKINKIT_OT_corrective_mirror)
 
-register, unregister = bpy.utils.register_classes_factory(CLASSES)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
+def register():
+    _register_classes()
+    bpy.types.VIEW3D_MT_editor_menus.append(draw_view3d_header)
+
+
+def unregister():
+    bpy.types.VIEW3D_MT_editor_menus.remove(draw_view3d_header)
+    _unregister_classes()

@@ -85,6 +85,8 @@ def chain_error(chain, arm):
     """A message when the chain cannot be solved, else None."""
     bones = arm.pose.bones
     for label, name in (("upper", chain.upper), ("lower", chain.lower)):
+        if not name:
+            return "IK chain '%s': pick its %s bone" % (chain.name, label)
         if name not in bones:
             return "IK chain '%s': %s bone '%s' is missing" % (chain.name, label, name)
     if bones[chain.lower].parent != bones[chain.upper]:

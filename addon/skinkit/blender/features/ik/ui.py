@@ -3,6 +3,7 @@
 
 import bpy
 
+from ... import compat
 from . import chains
 
 def _armature(context):
@@ -11,7 +12,7 @@ def _armature(context):
 
 
 class SKINKIT_OT_ik_chain_add(bpy.types.Operator):
-    """Add a two-bone IK chain (in Pose Mode: from the active bone and its parent)"""
+    """Add a two-bone IK chain from the active bone (the lower bone: forearm, shin) and its parent"""
     bl_idname = "skinkit.ik_chain_add"
     bl_label = "Add IK Chain"
     bl_options = {'REGISTER', 'UNDO'}
@@ -22,13 +23,30 @@ class SKINKIT_OT_ik_chain_add(bpy.types.Operator):
 
     def execute(self, context):
         arm = _armature(context)
-        chains = arm.skinkit.ik_chains
-        chain = chains.add()
-        chain.name = "IK %d" % len(chains)
+        # The active bone in any mode: Pose Mode's active pose bone, else the
+        # armature's active bone (what was last clicked, kept in Object Mode).
         active = getattr(context, "active_pose_bone", None)
-        if active is not None and active.parent is not None:
-            chain.upper, chain.lower = active.parent.name, active.name
+        if active is None and arm.data.bones.active is not None:
+            active = arm.pose.bones.get(arm.data.bones.active.name)
+        if active is None or active.parent is None:
+            self.report({'ERROR'}, "Pick the chain's lower bone (forearm, shin) in Pose Mode, "
+                        "whose parent is its upper bone, then press + again"
+                        if active is None else
+                        "'%s' has no parent bone: pick the chain's lower bone (forearm, shin)"
+                        % active.name)
+            return {'CANCELLED'}
+        chains = arm.skinkit.ik_chains
+        names = {c.name for c in chains}
+        name, i = active.name, 2
+        while name in names:
+            name = "%s.%03d" % (active.name, i)
+            i += 1
+        chain = chains.add()
+        chain.name = name
+        chain.upper, chain.lower = active.parent.name, active.name
         arm.skinkit.ik_active = len(chains) - 1
+        self.report({'INFO'}, "IK chain '%s': '%s' and '%s'; now pick its Target"
+                    % (name, active.parent.name, active.name))
         return {'FINISHED'}
 
 
@@ -56,13 +74,18 @@ class SKINKIT_OT_bake_ik(bpy.types.Operator):
     bl_label = "Bake IK"
     bl_options = {'REGISTER', 'UNDO'}
 
-    frame_start: bpy.props.IntProperty(name="Start", default=1)
-    frame_end: bpy.props.IntProperty(name="End", default=250)
+    frame_start: bpy.props.IntProperty(name="Start", default=1,
+                                       description="First frame to bake (without Scene Range)")
+    frame_end: bpy.props.IntProperty(name="End", default=250,
+                                     description="Last frame to bake (without Scene Range)")
     tolerance: bpy.props.FloatProperty(
         name="Error Bound", default=0.001, min=0.0, precision=5, unit='LENGTH',
         description="A key is dropped when interpolating its neighbours keeps every joint within "
                     "this distance (world space) of the baked pose")
-    use_scene_range: bpy.props.BoolProperty(name="Scene Range", default=True)
+    use_scene_range: bpy.props.BoolProperty(
+        name="Scene Range", default=True,
+        description="Bake the scene's frame range (its Start and End in the Timeline) instead "
+                    "of Start and End here")
 
     @classmethod
     def poll(cls, context):
@@ -129,22 +152,25 @@ class SKINKIT_PT_ik(bpy.types.Panel):
         if chain is None:
             return
         col = layout.column()
+        col.use_property_split = True
+        col.use_property_decorate = False
         col.prop_search(chain, "upper", arm.pose, "bones")
         col.prop_search(chain, "lower", arm.pose, "bones")
         col.prop_search(chain, "end", arm.pose, "bones")
         col.prop(chain, "target")
         if chain.target is not None and chain.target.type == 'ARMATURE':
-            col.prop_search(chain, "target_bone", chain.target.pose, "bones")
+            col.prop_search(chain, "target_bone", chain.target.pose, "bones", text="Bone")
         col.prop(chain, "pole")
         if chain.pole is not None and chain.pole.type == 'ARMATURE':
-            col.prop_search(chain, "pole_bone", chain.pole.pose, "bones")
+            col.prop_search(chain, "pole_bone", chain.pole.pose, "bones", text="Bone")
         col.prop(chain, "pole_angle")
         col.prop(chain, "soften")
         col.prop(chain, "max_stretch")
         col.prop(chain, "weight")
         message = chains.status.get((arm.name, chain.name))
         if message:
-            layout.label(text=message, icon='ERROR' if "out of reach" not in message else 'INFO')
+            compat.note(layout, context, message[0].upper() + message[1:],
+                        'ERROR' if "out of reach" not in message else 'INFO')
         layout.operator("skinkit.bake_ik", icon='KEY_HLT')
 
 
