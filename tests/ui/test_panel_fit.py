@@ -61,13 +61,24 @@ def fits(what, panels):
 
 def reopen(idnames):
     """Registers panels again without DEFAULT_CLOSED, as if the user had
-    opened them (3.4 has no API to open a panel)."""
+    opened them (3.4 has no API to open a panel); only before they are first
+    drawn, as a region keeps a panel's closed state."""
     for idname in idnames:
         cls = getattr(bpy.types, idname)
         bpy.utils.unregister_class(cls)
         cls.bl_options = set(cls.bl_options) - {'DEFAULT_CLOSED'}
         bpy.utils.register_class(cls)
     layout_fit.install()
+
+
+def open_panel(idname):
+    """A panel already drawn closed, opened: the same panel under a new name,
+    without DEFAULT_CLOSED, drawn below the closed one; its draws are
+    recorded under the original name."""
+    original = getattr(bpy.types, idname)
+    bpy.utils.register_class(type(idname + "_opened", (original,), {
+        "bl_idname": idname + "_opened",
+        "bl_options": set(original.bl_options) - {'DEFAULT_CLOSED'}}))
 
 
 class SKINKIT_PT_fit_selftest(bpy.types.Panel):
@@ -156,8 +167,11 @@ def steps(n):
                   "%s is not closed by default" % idname)
         missing = descriptions()
         check(not missing, "%d without a description, e.g. %s" % (len(missing), missing[:5]))
-        # The user opens the panels they use (Compare for the README's steps).
+        # The user opens Compare (the README's step 4) and, later, Correctives.
         reopen(["SKINKIT_PT_compare", "SKINKIT_PT_skinning_none"])
+        correctives = bpy.types.SKINKIT_PT_correctives  # again after Compare, as at startup
+        bpy.utils.unregister_class(correctives)
+        bpy.utils.register_class(correctives)
         bpy.utils.register_class(SKINKIT_PT_fit_selftest)
         layout_fit.install()
         layout_fit.install_dialog(bpy.types.SKINKIT_OT_auto_weights, 320)
@@ -198,7 +212,9 @@ def steps(n):
     if n == 4:
         screenshot("skinkit_panel")
         fits("bound", ["SKINKIT_PT_skinning"])
-        # 4. Tick Compare (With: Dual Quaternion), Show Heat in Viewport.
+        # 4. Tick Compare (With: Dual Quaternion), hide the
+        # Armature (its bones show through the collapsed waist), Show Heat.
+        arm.hide_set(True)
         obj.skinkit.compare = True
         obj.skinkit.compare_method = 'DQS'
         area = view3d()
@@ -209,6 +225,7 @@ def steps(n):
     if n == 5:
         screenshot("compare")
         fits("bound, comparing", ["SKINKIT_PT_skinning", "SKINKIT_PT_compare"])
+        arm.hide_set(False)
         obj.skinkit.compare_style = 'WIRE'
         return 1.0
     if n == 6:
@@ -239,11 +256,7 @@ def steps(n):
     if n == 9:
         fits("Center of Rotation", ["SKINKIT_PT_skinning"])
         obj.skinkit.method = 'DQS'
-        # Correctives opened (a panel's closed state sticks to its region
-        # once drawn: the same panel again, under a new name, opens).
-        opened = type("SKINKIT_PT_correctives_opened", (bpy.types.SKINKIT_PT_correctives,), {
-            "bl_idname": "SKINKIT_PT_correctives_opened", "bl_options": set()})
-        bpy.utils.register_class(opened)
+        open_panel("SKINKIT_PT_correctives")
         # Sculpt for Pose: the copy is active, with its own panel.
         with bpy.context.temp_override(window=win, object=obj, active_object=obj):
             check(bpy.ops.skinkit.corrective_sculpt() == {'FINISHED'}, "Sculpt failed")
@@ -251,6 +264,7 @@ def steps(n):
         check(bpy.context.view_layer.objects.active == state["copy"], "the copy is not active")
         return 1.0
     if n == 10:
+        screenshot("sculpt_copy")
         fits("sculpt copy", ["SKINKIT_PT_corrective_sculpt"])
         copy = state["copy"]
         ctx = dict(window=win, object=copy, active_object=copy)
