@@ -179,6 +179,31 @@ def test_sculpt_apply_edit_mirror_and_save():
     assert len(obj.skinkit.correctives) == 0
 
 
+def test_sculpt_copy_leads_on_unsculpted_apply_refused_cancel_and_back():
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    harness.bind(obj)
+    bpy.context.scene.frame_set(20)
+    harness.select_only(obj)
+    assert bpy.ops.skinkit.corrective_sculpt() == {'FINISHED'}
+    copy = obj.skinkit.corrective_sculpt
+    # Nothing sculpted: refused, with a message; no empty corrective.
+    harness.expect_error(lambda: bpy.ops.skinkit.corrective_apply(), "Nothing is sculpted")
+    assert len(obj.skinkit.correctives) == 0 and obj.skinkit.corrective_sculpt == copy
+    # Back to Rig: the mesh is selected, the copy kept; Sculpt goes back to it.
+    assert bpy.ops.skinkit.corrective_back() == {'FINISHED'}
+    assert bpy.context.view_layer.objects.active == obj and obj.select_get()
+    assert obj.skinkit.corrective_sculpt == copy
+    assert bpy.ops.skinkit.corrective_resume() == {'FINISHED'}
+    assert bpy.context.view_layer.objects.active == copy
+    # Cancel: the copy is gone, the mesh selected, no corrective.
+    name = copy.name
+    assert bpy.ops.skinkit.corrective_cancel() == {'FINISHED'}
+    assert name not in bpy.data.objects and obj.skinkit.corrective_sculpt is None
+    assert bpy.context.view_layer.objects.active == obj and obj.select_get()
+    assert len(obj.skinkit.correctives) == 0
+
+
 def test_errors_are_clear():
     harness.open_fixture("01_bend_tube")
     obj = bpy.data.objects["Tube"]

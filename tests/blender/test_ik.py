@@ -228,6 +228,22 @@ def test_constraints_on_chain_bones_reach_the_skin_at_the_next_update():
     assert err < 1e-5, err
 
 
+def test_add_chain_from_the_active_bone_in_object_mode():
+    harness.open_fixture("01_bend_tube")
+    arm = bpy.data.objects["Armature"]
+    harness.select_only(arm)
+    assert arm.mode == 'OBJECT'
+    arm.data.bones.active = arm.data.bones["Lower"]
+    assert bpy.ops.skinkit.ik_chain_add() == {'FINISHED'}
+    chain = arm.skinkit.ik_chains[-1]
+    assert (chain.name, chain.upper, chain.lower) == ("Lower", "Upper", "Lower")
+    assert bpy.ops.skinkit.ik_chain_add() == {'FINISHED'}  # the same bones again
+    assert arm.skinkit.ik_chains[-1].name == "Lower.002"
+    arm.data.bones.active = arm.data.bones["Upper"]  # the root: no parent to pair with
+    harness.expect_error(lambda: bpy.ops.skinkit.ik_chain_add(), "no parent")
+    assert len(arm.skinkit.ik_chains) == 2
+
+
 def test_broken_chain_gives_a_message_and_changes_nothing():
     obj, arm, target, pole, chain = leg()
     chain.lower = "Nope"

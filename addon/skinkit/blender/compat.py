@@ -218,10 +218,10 @@ def ui_text_width(text, context=None):
     (blf.size took a DPI argument before 4.0)."""
     import blf
     prefs = (context or bpy.context).preferences
-    points = 11.0
-    styles = getattr(prefs, "ui_styles", None)
-    if styles:
-        points = float(styles[0].widget.points)
+    try:
+        points = float(prefs.ui_styles[0].widget.points)
+    except (AttributeError, IndexError):  # pragma: no cover (the factory size)
+        points = 11.0
     if VERSION < (4, 0, 0):
         blf.size(0, points, int(round(72 * ui_scale(context))))
     else:
