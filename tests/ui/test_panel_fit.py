@@ -134,18 +134,16 @@ def refused(operator):
 
 def descriptions():
     """Every SkinKit setting, enum item and operator option without a
-    description (the bake's options belong to its own panel's work)."""
+    description (the bake's own operators belong to its panel's work)."""
     missing = []
     from skinkit.blender.ui import props
-    groups = list(props.CLASSES)
+    groups = [(cls.bl_rna, {"name"}) for cls in props.CLASSES]  # a group's name: its label
     for name in dir(bpy.ops.skinkit):
-        if not name.startswith("bake"):
-            groups.append(getattr(bpy.ops.skinkit, name).get_rna_type())
-    for group in groups:
-        rna = getattr(group, "bl_rna", group)
+        if name == "bake_ik" or not name.startswith("bake"):
+            groups.append((getattr(bpy.ops.skinkit, name).get_rna_type(), set()))
+    for rna, skip in groups:
         for prop in rna.properties:
-            if prop.identifier in {"rna_type", "name"} or \
-                    prop.identifier in {"bl_idname", "bl_label", "bl_description"}:
+            if prop.identifier == "rna_type" or prop.identifier in skip:
                 continue
             if not prop.description.strip():
                 missing.append("%s.%s" % (rna.identifier, prop.identifier))
@@ -277,6 +275,7 @@ def steps(n):
         check(bpy.context.view_layer.objects.active == obj, "Back to Rig left the copy active")
         return 1.0
     if n == 11:
+        screenshot("sculpt_pending")
         fits("sculpt pending", ["SKINKIT_PT_skinning", "SKINKIT_PT_correctives"])
         copy = state["copy"]
         copy.data.vertices[0].co.x += 0.05  # a stroke
@@ -315,6 +314,7 @@ def steps(n):
                   "IK + on a bone without a parent: %r, %d chains" % (message, len(chains)))
         return 1.0
     if n == 14:
+        screenshot("ik")
         fits("IK", ["SKINKIT_PT_ik"])
         # Automatic Weights on a mesh with weights: a dialog with the options.
         select(obj)

@@ -181,7 +181,10 @@ class SKINKIT_OT_add_corrective(bpy.types.Operator):
     bl_options = {'REGISTER', 'UNDO'}
 
     target_object: bpy.props.StringProperty(name="Target", description="The sculpted posed shape")
-    name: bpy.props.StringProperty(name="Name", default="")
+    name: bpy.props.StringProperty(
+        name="Name", default="",
+        description="The corrective's name in the list (empty: 'Corrective', numbered); an "
+                    "existing corrective of that name is replaced")
     drivers: bpy.props.StringProperty(
         name="Drivers", default="",
         description="Comma-separated driver bones (default: the bones posed away from rest)")
