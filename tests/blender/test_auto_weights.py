@@ -107,7 +107,7 @@ def test_real_characters_no_worse_than_bone_heat():
 def test_groups_hold_exactly_the_quantized_weights():
     # The two-digit writer (REPLACE high digit, ADD low digit) stores exactly
     # units / 16384, replaces what a group held and sums to one per vertex.
-    from skinkit.blender import auto_weights as baw
+    from skinkit.blender.features.auto_weights import auto_weights as baw
     harness.open_fixture("06_weights_corpus")
     obj = bpy.data.objects["Clean"]
     nv = len(obj.data.vertices)

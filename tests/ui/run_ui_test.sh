@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Runs one UI test script in the real Blender window under Xvfb (Mesa software GL).
+# Runs one UI test script in the real Blender window under Xvfb (Mesa software GL),
+# on a 1920x1080 screen: the factory layout gives the Properties editor 333 px.
 # usage: run_ui_test.sh BLENDER BUILD_DIR FIXTURE SCRIPT
 # An exception at the script's top level exits at once (--python-exit-code);
 # a traceback or a SkinKit internal error printed anywhere in the run (a
@@ -18,7 +19,7 @@ log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 set +e
 # timeout: only a guard against a window that never returns (ctest's TIMEOUT is longer).
-timeout 300 xvfb-run -a -s "-screen 0 1600x900x24" "$blender" --factory-startup -noaudio \
+timeout 300 xvfb-run -a -s "-screen 0 1920x1080x24" "$blender" --factory-startup -noaudio \
   --python-exit-code 1 --addons skinkit "$fixture" --python "$script" 2>&1 | tee "$log"
 rc=${PIPESTATUS[0]}
 set -e
