@@ -250,7 +250,7 @@ def ui_scale(context=None):
 def ui_text_width(text, context=None):
     """Width in pixels of text in the UI's widget font at the current scale
     (blf.size took a DPI argument before 4.0)."""
-    import blf
+    import blf  # not at the top: loaded only where text is measured (a drawn panel)
     prefs = (context or bpy.context).preferences
     try:
         points = float(prefs.ui_styles[0].widget.points)
