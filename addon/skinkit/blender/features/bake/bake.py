@@ -1,7 +1,21 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Batch deformation over a frame range without the modifier stack: per frame
-only transforms and armatures are evaluated (the mesh's modifiers are muted), bone
-matrices are gathered, and the native skin deforms with each method asked for.
+"""Batch deformation over a frame range without the modifier stack.
+
+One frame loop (frame_loop) gives every frame's inputs for each mesh, from
+one of two places:
+
+- straight from the armature's action (direct_poses), when SkinKit can prove
+  that this equals Blender's own evaluation: an FK rig whose pose is only its
+  F-curves, composed with Blender's parent rule (skinkit.core.pose), and a mesh
+  that does not move relative to its armature. No scene evaluation at all;
+- otherwise Blender evaluates the frame (frame_set) with the mesh's
+  modifiers muted, so only transforms and armatures are computed, and the
+  evaluated bone matrices are read.
+
+The skin is the live deformer's own (a bound mesh's weights are not read
+again); an unbound mesh is read from its Armature modifier as skinkit.bind
+would, changing nothing. Files are written by a second thread, under a
+temporary name until complete.
 """
 
 import contextlib
@@ -11,31 +25,41 @@ import re
 import sys
 import threading
 import time
+import weakref
 
 import bpy
 import numpy as np
 
 from ....core import point_cache
+from ....core import pose as core_pose
 from ....core.subdivision import Subdivider
 from ... import compat
 from ...data.mesh import object_to_armature, rest_positions
 from ...data.updates import live_updates_held
-from ...deformer import binding
-from ...deformer.mesh_skin import FrameInputs, MeshSkin, dqs_scale_mode
+from ...deformer import binding, live
+from ...deformer.mesh_skin import FrameInputs, dqs_scale_mode
 from ...errors import UserError
 
+_owned = weakref.WeakSet()  # the MeshSkins bake_source built (the others are the live deformer's)
 
-def bake_source(obj, depsgraph=None):
-    """The MeshSkin to bake obj: from its binding if bound, otherwise from
-    its Armature modifier as skinkit.bind would take it, changing nothing."""
-    s = obj.skinkit
-    if not s.bound:
-        return binding.plan(obj).skin
-    if s.armature is None:
-        raise UserError("The armature of '%s' is missing" % obj.name)
-    return MeshSkin(obj, s.armature, [b.name for b in s.bones], s.max_influences,
-                        depsgraph or bpy.context.evaluated_depsgraph_get(), fast_read=True,
-                        smooth_pruning=s.smooth_pruning)
+
+def bake_source(obj):
+    """The MeshSkin to bake obj: the live deformer's own if obj is bound
+    (its weights are not read again), otherwise a new one from its Armature
+    modifier as skinkit.bind would take it, changing nothing. Hand it back
+    with release()."""
+    if obj.skinkit.bound:
+        return live.live_skin(obj)
+    src = binding.plan(obj).skin
+    _owned.add(src)
+    return src
+
+
+def release(src):
+    """Frees a bake_source() the bake built; leaves the live deformer's alone."""
+    if src in _owned:
+        _owned.discard(src)
+        src.close()
 
 
 @contextlib.contextmanager
@@ -52,29 +76,76 @@ def modifiers_muted(objects):
             yield
         finally:
             for m, shown in saved:
-                m.show_viewport = shown
+                if m.show_viewport != shown:
+                    m.show_viewport = shown
 
 
-def deform_frames(sources, frames, methods):
-    """Yields (frame, {(object name, method): (V,3) float32 positions}) for each
-    frame, evaluating only the armatures. The arrays are reused between frames:
-    copy what must outlive the iteration."""
+def frame_loop(sources, frames, poses, start=0, stop=None):
+    """The bake's one frame loop: yields (index, frame, [FrameInputs per
+    source]) for frames[start:stop]. poses: per source, direct_poses() (or
+    None: Blender evaluates the frame). Blender is asked to evaluate only
+    when some source needs it, with the meshes' modifiers muted inside the
+    loop only (a modal bake hands control back between calls)."""
+    stop = len(frames) if stop is None else stop
+    evaluate = any(p is None for p in poses)
     scene = bpy.context.scene
+    muted = modifiers_muted([src.obj for src in sources]) if evaluate else contextlib.nullcontext()
+    with muted:
+        depsgraph = None
+        for i in range(start, stop):
+            if evaluate:
+                scene.frame_set(frames[i])
+                depsgraph = bpy.context.evaluated_depsgraph_get()
+            yield i, frames[i], [
+                src.frame_inputs(depsgraph) if p is None else
+                FrameInputs(p.pose[i], p.object_to_armature, None, None, None)
+                for src, p in zip(sources, poses)]
+
+
+def deform_frames(sources, frames, methods, direct=True):
+    """Yields (frame, {(object name, method): (V,3) float32 positions}) for each
+    frame. The arrays are reused between frames: copy what must outlive the
+    iteration. direct: from the actions where direct_poses() allows."""
     outputs = {(src.obj.name, m): np.empty((src.num_vertices, 3), dtype=np.float32)
                for src in sources for m in methods}
     for src in sources:
         for m in methods:
             src.prepare(m, src.obj.skinkit.blend_group)
-    with modifiers_muted([src.obj for src in sources]):
-        for frame in frames:
-            scene.frame_set(frame)
-            depsgraph = bpy.context.evaluated_depsgraph_get()
-            for src in sources:
-                inputs = src.frame_inputs(depsgraph)
-                mode = dqs_scale_mode(src.obj.skinkit)
+    poses = [direct_poses(src, frames) if direct else None for src in sources]
+    modes = [dqs_scale_mode(src.obj.skinkit) for src in sources]
+    with contextlib.closing(frame_loop(sources, frames, poses)) as loop:
+        for _, frame, inputs in loop:
+            for src, mode, x in zip(sources, modes, inputs):
                 for m in methods:
-                    src.deform(m, inputs, outputs[(src.obj.name, m)], dqs_scale=mode)
+                    src.deform(m, x, outputs[(src.obj.name, m)], dqs_scale=mode)
             yield frame, outputs
+
+
+def evaluation_time(scene, frame):
+    """The time Blender evaluates animation at on scene frame `frame`: the
+    frame, stretched by Time Remapping (frame_map_old / frame_map_new)."""
+    return frame * scene.render.frame_map_old / scene.render.frame_map_new
+
+
+def play_cache(obj, filepath, fmt, first_frame, scene=None):
+    """Makes obj play a SkinKit point cache (PC2 or MDD) through a Mesh Cache
+    modifier at the frames it was baked on: the cache's first sample on scene
+    frame first_frame (Mesh Cache's Frame Start; its default 0 plays a bake
+    of 1-N one frame late), one sample per frame (Time Mode Frame, Play Mode
+    Scene, Frame Scale undoing the scene's Time Remapping, which Mesh Cache
+    applies to the scene frame). Returns the modifier."""
+    scene = scene or bpy.context.scene
+    cache = obj.modifiers.new("SkinKit Cache", 'MESH_CACHE')
+    cache.cache_format = fmt.upper()
+    cache.filepath = filepath
+    cache.play_mode = 'SCENE'
+    cache.time_mode = 'FRAME'
+    cache.frame_start = first_frame
+    cache.frame_scale = scene.render.frame_map_new / scene.render.frame_map_old
+    cache.interpolation = 'LINEAR'
+    cache.deform_mode = 'OVERWRITE'
+    cache.forward_axis, cache.up_axis = 'POS_Y', 'POS_Z'
+    return cache
 
 
 def export_alembic(objects, filepath, frame_start, frame_end):
@@ -186,11 +257,254 @@ def subdivided_object(obj, sub, cache_path, fmt, frame_start):
     for collection in obj.users_collection:
         collection.objects.link(other)
     other.matrix_world = obj.matrix_world.copy()
-    cache = other.modifiers.new("Mesh Cache", 'MESH_CACHE')
-    cache.cache_format = fmt
-    cache.filepath = cache_path
-    cache.frame_start = frame_start
+    play_cache(other, cache_path, fmt, frame_start)
     return other
+
+
+def write_topology(obj, sub, cache_path, fmt, frame_start, path):
+    """Writes a .blend at path holding one object with obj's refined
+    topology that plays cache_path (given relative to path's folder) at the
+    frames it was baked on; removes that object from this file again."""
+    other = subdivided_object(obj, sub, cache_path, fmt, frame_start)
+    try:
+        cache = other.modifiers[-1]
+        cache.filepath = "//" + os.path.relpath(os.path.abspath(cache_path),
+                                                os.path.dirname(os.path.abspath(path)))
+        temp = path + ".part%d" % os.getpid()
+        try:
+            bpy.data.libraries.write(temp, {other}, fake_user=True)
+            os.replace(temp, path)
+        finally:
+            if os.path.exists(temp):
+                os.remove(temp)
+    finally:
+        mesh = other.data
+        bpy.data.objects.remove(other)
+        bpy.data.meshes.remove(mesh)
+
+
+class DirectPoses:
+    """A mesh's per-frame inputs computed from its armature's action: pose,
+    (F,S,4,4) pose matrices of the bone slots; object_to_armature, (4,4),
+    the same on every frame."""
+
+    __slots__ = ("pose", "object_to_armature")
+
+    def __init__(self, pose, object_to_armature):
+        self.pose, self.object_to_armature = pose, object_to_armature
+
+
+_BONE_CHANNEL = re.compile(
+    r'^pose\.bones\["((?:[^"\\]|\\.)+)"\]\.(location|rotation_quaternion|rotation_euler|'
+    r'rotation_axis_angle|scale)$')
+_OBJECT_CHANNELS = {"location", "rotation_quaternion", "rotation_euler", "rotation_axis_angle",
+                    "scale", "delta_location", "delta_rotation_quaternion",
+                    "delta_rotation_euler", "delta_scale"}
+
+
+def _animation(id_block):
+    """(F-curves, why not) of id_block: the F-curves of its active action, or
+    None with the reason when drivers, NLA or a non-replacing action blend
+    could change what they say."""
+    anim = id_block.animation_data
+    if anim is None:
+        return [], None
+    if len(anim.drivers):
+        return None, "drivers"
+    if len(anim.nla_tracks):
+        return None, "NLA tracks"
+    if getattr(anim, "action_influence", 1.0) != 1.0 or \
+            getattr(anim, "action_blend_type", 'REPLACE') != 'REPLACE':
+        return None, "action blending"
+    curves = compat.action_fcurves(id_block)
+    if curves is None:
+        return None, "a layered action with several slots"
+    return curves, None
+
+
+def _live_curves(curves):
+    return [fc for fc in curves if not (fc.mute or (fc.group is not None and fc.group.mute))]
+
+
+def direct_reason(src):
+    """Why src's poses cannot come straight from its armature's action (a
+    short text), or None when they can. Whatever else could move the pose or
+    the mesh relative to its armature sends the bake through Blender's own
+    evaluation: B-Bones, shape keys, correctives, enabled IK chains,
+    constraints, drivers, NLA, animated mesh or armature data, a mesh that
+    moves relative to its armature, Inherit Scale modes other than Full with
+    Inherit Rotation (core.pose says which it reproduces)."""
+    arm, obj = src.armature, src.obj
+    if src.slots.has_bbones:
+        return "B-Bones"
+    if src.shape is not None:
+        return "shape keys"
+    if len(obj.skinkit.correctives):
+        return "correctives"
+    # The mesh must stay put relative to its armature.
+    if obj.constraints:
+        return "constraints on the mesh object"
+    for id_block in (obj, obj.data, arm.data):
+        curves, why = _animation(id_block)
+        if why is not None or _live_curves(curves):
+            return why or "animation of %s" % id_block.name
+    arm_curves, why = _animation(arm)
+    if why is not None:
+        return why + " on the armature"
+    object_curves = [fc for fc in _live_curves(arm_curves) if not fc.data_path.startswith("pose.")]
+    child = obj.parent == arm and obj.parent_type == 'OBJECT'
+    if not child:  # both must stay where they are
+        if obj.parent is not None or arm.parent is not None or arm.constraints or object_curves:
+            return "a mesh not parented to its armature that may move relative to it"
+    if any(fc.data_path not in _OBJECT_CHANNELS for fc in object_curves):
+        return "animated armature properties"
+    if arm.data.pose_position == 'REST':
+        return None  # Blender shows the rest pose: no pose channel, constraint or IK counts
+    if any(c.enabled for c in arm.skinkit.ik_chains):
+        return "IK chains"
+    for fc in _live_curves(arm_curves):
+        if fc.data_path.startswith("pose.") and (_BONE_CHANNEL.match(fc.data_path) is None
+                                                  or not fc.is_valid):
+            return "animated bone properties other than location, rotation and scale"
+    for pb in arm.pose.bones:
+        if pb.constraints:
+            return "bone constraints"
+        b = pb.bone
+        if b.parent is not None and not core_pose.supported(b.use_inherit_rotation, b.inherit_scale):
+            return "Inherit Scale %s" % b.inherit_scale
+    return None
+
+
+def _bone_order(pose_bones):
+    """Indices of pose_bones with every parent before its children."""
+    index = {pb.name: i for i, pb in enumerate(pose_bones)}
+    order, placed = [], set()
+
+    def place(i):
+        if i in placed:
+            return
+        parent = pose_bones[i].parent
+        if parent is not None:
+            place(index[parent.name])
+        placed.add(i)
+        order.append(i)
+    for i in range(len(pose_bones)):
+        place(i)
+    return order
+
+
+def _constant_object_to_armature(obj, arm):
+    """The mesh-to-armature map, the same on every frame (direct_reason
+    checked): this frame's, from the evaluated scene (which evaluates only
+    what changed since the last evaluation, if anything)."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return object_to_armature(obj.evaluated_get(depsgraph), arm.evaluated_get(depsgraph))
+
+
+def direct_poses(src, frames):
+    """src's DirectPoses over frames, from its armature's action with
+    Blender's parent rule (no scene evaluation), or None when direct_reason()
+    finds something else that could move the pose or the mesh."""
+    if direct_reason(src) is not None:
+        return None
+    arm, obj = src.armature, src.obj
+    scene = bpy.context.scene
+    pose_bones = arm.pose.bones
+    count = len(frames)
+    slots = [pose_bones.find(name) for name in src.bone_names]
+    if arm.data.pose_position == 'REST':
+        rests = np.stack([np.array(pose_bones[i].bone.matrix_local, dtype=np.float64)
+                          for i in slots])
+        pose = np.broadcast_to(rests, (count,) + rests.shape)
+        return DirectPoses(pose, _constant_object_to_armature(obj, arm))
+    times = [evaluation_time(scene, f) for f in frames]
+    curves = {}
+    for fc in _live_curves(compat.action_fcurves(arm)):
+        m = _BONE_CHANNEL.match(fc.data_path)
+        if m is not None:
+            name = m.group(1).replace('\\"', '"').replace("\\\\", "\\")
+            curves[(name, m.group(2), fc.array_index)] = fc
+    order = _bone_order(pose_bones)
+    position = {i: k for k, i in enumerate(order)}
+    bones, bases = [], np.empty((count, len(order), 4, 4))
+    for k, i in enumerate(order):
+        pb = pose_bones[i]
+
+        def values(prop, size, current):
+            out = np.empty((count, size))
+            for c in range(size):
+                fc = curves.get((pb.name, prop, c))
+                out[:, c] = [fc.evaluate(t) for t in times] if fc is not None else current[c]
+            return out
+        mode = pb.rotation_mode
+        if mode == 'QUATERNION':
+            q = values("rotation_quaternion", 4, pb.rotation_quaternion)
+            if not np.all(np.linalg.norm(q, axis=1) > 1e-12):
+                return None  # Blender's zero-quaternion rule is left to Blender
+            rot = core_pose.quaternion_matrices(q)
+        elif mode == 'AXIS_ANGLE':
+            rot = core_pose.axis_angle_matrices(values("rotation_axis_angle", 4,
+                                                       pb.rotation_axis_angle))
+        else:
+            rot = core_pose.euler_matrices(values("rotation_euler", 3, pb.rotation_euler), mode)
+        b = pb.bone
+        bases[:, k] = core_pose.basis_matrices(values("location", 3, pb.location), rot,
+                                               values("scale", 3, pb.scale),
+                                               connected=b.use_connect)
+        bones.append(core_pose.Bone(
+            np.array(b.matrix_local, dtype=np.float64),
+            -1 if pb.parent is None else position[pose_bones.find(pb.parent.name)],
+            b.use_inherit_rotation, b.inherit_scale, b.use_local_location))
+    poses = core_pose.pose_matrices(bones, bases)
+    pose = poses[:, [position[i] for i in slots]]
+    return DirectPoses(pose, _constant_object_to_armature(obj, arm))
+
+
+class _Writer:
+    """The thread that writes the baked frames while the next ones are
+    deformed: two buffers per mesh, one filled while the other is written."""
+
+    def __init__(self, sources, writers):
+        self.buffers = [{src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
+                         for src in sources} for _ in range(2)]
+        self.names = [src.obj.name for src in sources]
+        self.writers = writers
+        self.work, self.free = queue.Queue(), queue.Queue()
+        self.free.put(0)
+        self.free.put(1)
+        self.failure = []
+        self.thread = threading.Thread(target=self._run, name="SkinKit bake writer", daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        try:
+            while True:
+                k = self.work.get()
+                if k is None:
+                    return
+                for name in self.names:
+                    self.writers[name].write(self.buffers[k][name])
+                self.free.put(k)
+        except BaseException as e:  # raised on the main thread
+            self.failure.append(e)
+            self.free.put(-1)
+
+    def buffer(self):
+        """A free buffer set's index (waits for the writer); raises what the
+        writer failed with."""
+        k = self.free.get()
+        if k < 0 or self.failure:
+            self.stop()
+        return k
+
+    def stop(self):
+        """Waits for what is queued to be written; raises the writer's failure."""
+        if self.thread is not None:
+            self.work.put(None)
+            self.thread.join()
+            self.thread = None
+        if self.failure:
+            raise self.failure[0]
 
 
 class BakeJob:
@@ -206,19 +520,30 @@ class BakeJob:
                             "modifier)")
         if not frames:
             raise UserError("The frame range is empty")
-        fps = fps or bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
+        scene = bpy.context.scene
+        fps = fps or scene.render.fps / scene.render.fps_base
         self.frames = list(frames)
         self.sources, self.writers, self.paths = [], {}, {}
         self.subdividers = {}  # object name -> Subdivider, when subdividing
         self.done = 0
-        self._muted = None
+        self.poses = None      # per source: DirectPoses or None (Blender evaluates)
+        self._writer = None
+        self._saved_frame = scene.frame_current
+        finals = {}
+        for obj in objects:
+            final = os.path.abspath(path_for(obj))
+            if final in finals:
+                raise UserError("'%s' and '%s' would both be baked to %s: give each object its "
+                                "own file ({object} in the file name)" % (finals[final], obj.name,
+                                                                          final))
+            finals[final] = obj.name
         try:
             for obj in objects:
                 self.sources.append(bake_source(obj))
             self.own = {src.obj.name: method or _own_method(src.obj) for src in self.sources}
             for src in self.sources:
-                final = path_for(src.obj)
-                os.makedirs(os.path.dirname(os.path.abspath(final)), exist_ok=True)
+                final = os.path.abspath(path_for(src.obj))
+                os.makedirs(os.path.dirname(final), exist_ok=True)
                 temp = "%s.part%d" % (final, os.getpid())
                 self.paths[src.obj.name] = (temp, final)
                 if subdivision_levels > 0:
@@ -232,62 +557,69 @@ class BakeJob:
             self.cancel()
             raise
 
-    def run(self, report=None, direct=True):
-        """Bakes every frame: straight from the actions when every rig is plain
-        FK (no scene evaluation at all), else the pipelined armature-only path
-        (serial where B-Bones rebind)."""
-        try:
-            poses = [direct_poses(src, self.frames) for src in self.sources] if direct else [None]
-            if all(p is not None for p in poses):
-                _direct(self.sources, self.frames, self.own, self.writers, report, poses)
-            elif any(src.slots.has_bbones for src in self.sources):
-                self.step(len(self.frames), report)  # B-Bone splits may rebind: no worker
-            else:
-                _pipelined(self.sources, self.frames, self.own, self.writers, report)
-            self.done = len(self.frames)
-        except BaseException:
-            self.cancel()
-            raise
+    @property
+    def direct(self):
+        """True when every mesh is baked straight from its action (known after
+        the first step)."""
+        return self.poses is not None and all(p is not None for p in self.poses)
 
-    def step(self, count, report=None):
-        """Bakes the next `count` frames; returns True when all are done.
-        The modifiers are muted only inside the call, so between steps (a
-        modal operator hands control back to Blender) a save, an undo push or
-        a file load sees the scene as the user left it."""
+    def _start(self, direct):
+        for src in self.sources:
+            for m in set(self.own.values()):
+                src.prepare(m, src.obj.skinkit.blend_group)
+        self.poses = [direct_poses(src, self.frames) if direct else None for src in self.sources]
+        self.modes = {src.obj.name: dqs_scale_mode(src.obj.skinkit) for src in self.sources}
+        self._writer = _Writer(self.sources, self.writers)
+
+    def run(self, report=None, direct=True):
+        """Bakes every frame. direct: straight from the actions where
+        direct_poses() allows (else Blender evaluates every frame)."""
+        self.step(len(self.frames), report, direct=direct)
+
+    def step(self, count=None, report=None, seconds=None, direct=True):
+        """Bakes the next `count` frames (all that are left: None), or as many
+        as fit in `seconds`; returns True when all are done. Blender's scene
+        is only touched inside the call (the meshes' modifiers muted while it
+        evaluates frames), so between steps (a modal operator hands control
+        back to Blender) a save, an undo push or a file load sees the scene
+        as the user left it."""
         try:
-            if not hasattr(self, "_outs"):
-                for src in self.sources:
-                    for m in set(self.own.values()):
-                        src.prepare(m, src.obj.skinkit.blend_group)
-                self._outs = {src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
-                              for src in self.sources}
-            scene = bpy.context.scene
-            with modifiers_muted([src.obj for src in self.sources]):
-                for frame in self.frames[self.done:self.done + count]:
-                    scene.frame_set(frame)
-                    depsgraph = bpy.context.evaluated_depsgraph_get()
-                    for src in self.sources:
+            if self.poses is None:
+                self._start(direct)
+            stop = len(self.frames) if count is None else min(len(self.frames), self.done + count)
+            deadline = None if seconds is None else time.perf_counter() + seconds
+            writer = self._writer
+            with contextlib.closing(frame_loop(self.sources, self.frames, self.poses,
+                                               self.done, stop)) as loop:
+                for i, _, inputs in loop:
+                    k = writer.buffer()
+                    for src, x in zip(self.sources, inputs):
                         name = src.obj.name
-                        src.deform(self.own[name], src.frame_inputs(depsgraph), self._outs[name],
-                                   dqs_scale=dqs_scale_mode(src.obj.skinkit))
-                        self.writers[name].write(self._outs[name])
-                    self.done += 1
+                        src.deform(self.own[name], x, writer.buffers[k][name],
+                                   dqs_scale=self.modes[name])
+                    writer.work.put(k)
+                    self.done = i + 1
                     if report is not None:
                         report(self.done)
+                    if deadline is not None and time.perf_counter() > deadline:
+                        break
             return self.done >= len(self.frames)
         except BaseException:
             self.cancel()
             raise
 
-    def _unmute(self):
-        if self._muted is not None:
-            self._muted.__exit__(None, None, None)
-            self._muted = None
+    def _restore_frame(self):
+        """Back to the frame the user was on, if the bake evaluated others."""
+        if self.poses is not None and not self.direct and self.done:
+            bpy.context.scene.frame_set(self._saved_frame)
 
     def finish(self):
         """Closes and renames the caches; returns {object name: path}."""
-        self._unmute()
         try:
+            if self.done < len(self.frames):
+                raise UserError("The bake stopped at frame %d of %d" % (self.done, len(self.frames)))
+            if self._writer is not None:
+                self._writer.stop()
             for w in self.writers.values():
                 w.close()
             for temp, final in self.paths.values():
@@ -295,13 +627,16 @@ class BakeJob:
         except BaseException:
             self.cancel()
             raise
-        finally:
-            self._close_sources()
+        self._end()
         return {name: final for name, (_, final) in self.paths.items()}
 
     def cancel(self):
         """Stops and removes the partial files."""
-        self._unmute()
+        if self._writer is not None:
+            try:
+                self._writer.stop()
+            except BaseException:
+                pass
         for w in self.writers.values():
             try:
                 w.close()
@@ -310,12 +645,16 @@ class BakeJob:
         for temp, _ in self.paths.values():
             if os.path.exists(temp):
                 os.remove(temp)
-        self._close_sources()
+        self._end()
 
-    def _close_sources(self):
-        for src in self.sources:
-            src.close()
-        self.sources = []
+    def _end(self):
+        self._writer = None
+        try:
+            self._restore_frame()
+        finally:
+            for src in self.sources:
+                release(src)
+            self.sources = []
 
 
 def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progress=True,
@@ -325,222 +664,17 @@ def bake_to_files(objects, frames, fmt, path_for, method=None, fps=None, progres
     leaves no file). method: 'LBS', 'DQS', 'BLEND', 'COR', or None for each
     object's own. subdivision_levels > 0: the skinned cage is refined with
     OpenSubdiv (Catmull-Clark) before writing. Returns ({object name: path},
-    seconds)."""
+    seconds, from the call to the renamed files)."""
+    start = time.perf_counter()
     job = BakeJob(objects, frames, fmt, path_for, method, fps, subdivision_levels)
     report = Progress(len(job.frames)) if progress else None
-    start = time.perf_counter()
     try:
         job.run(report)
     finally:
         if report is not None:
             report.end()
-    seconds = time.perf_counter() - start
-    return job.finish(), seconds
-
-
-def _fcurves(id_block):
-    return compat.action_fcurves(id_block)
-
-
-def direct_poses(src, frames):
-    """(F,S,4,4) slot pose matrices and the object-to-armature map, computed
-    from the armature's action for a plain FK rig, without evaluating the
-    scene; None when anything else could move the pose or the mesh
-    (constraints, drivers, NLA, object animation, IK chains, B-Bones, shape
-    keys, correctives, non-default inheritance or axis-angle rotations)."""
-    arm, obj = src.armature, src.obj
-    if src.slots.has_bbones or src.shape is not None or len(obj.skinkit.correctives):
-        return None
-    if any(c.enabled for c in arm.skinkit.ik_chains):
-        return None
-    if arm.constraints or obj.constraints or (arm.parent is not None) or \
-            (obj.parent is not None and (obj.parent != arm or obj.parent_type != 'OBJECT')):
-        return None
-    for id_block in (arm, obj, arm.data, obj.data):
-        anim = id_block.animation_data
-        if anim is not None and (len(anim.drivers) or len(anim.nla_tracks)):
-            return None
-    if any(_fcurves(i) is None or _fcurves(i) for i in (obj, obj.data, arm.data)):
-        return None
-    if _fcurves(arm) is None:
-        return None
-    channel = re.compile(r'^pose\.bones\["(.+)"\]\.(location|rotation_quaternion|rotation_euler|scale)$')
-    curves = {}
-    for fc in _fcurves(arm):
-        m = channel.match(fc.data_path)
-        if m is None or fc.mute or not fc.is_valid or (fc.group is not None and fc.group.mute):
-            return None  # the object itself, or anything else, is animated
-        curves[(m.group(1), m.group(2), fc.array_index)] = fc
-    for pb in arm.pose.bones:
-        if pb.constraints or pb.rotation_mode == 'AXIS_ANGLE' or not pb.bone.use_inherit_rotation \
-                or pb.bone.inherit_scale != 'FULL' or not pb.bone.use_local_location:
-            return None
-    count = len(frames)
-    poses = {}
-    for pb in arm.pose.bones:  # parents come first
-        def values(prop, size, current):
-            out = np.empty((count, size))
-            for i in range(size):
-                fc = curves.get((pb.name, prop, i))
-                out[:, i] = [fc.evaluate(f) for f in frames] if fc is not None else current[i]
-            return out
-        loc = values("location", 3, pb.location)
-        scale = values("scale", 3, pb.scale)
-        if pb.rotation_mode == 'QUATERNION':
-            rot = _quaternion_matrices(values("rotation_quaternion", 4, pb.rotation_quaternion))
-        else:
-            rot = _euler_matrices(values("rotation_euler", 3, pb.rotation_euler), pb.rotation_mode)
-        basis = np.zeros((count, 4, 4))
-        basis[:, :3, :3] = rot * scale[:, None, :]  # R @ diag(S)
-        basis[:, :3, 3] = loc
-        basis[:, 3, 3] = 1.0
-        rest = np.array(pb.bone.matrix_local)
-        if pb.parent is None:
-            poses[pb.name] = rest @ basis
-        else:
-            offset = np.linalg.inv(np.array(pb.parent.bone.matrix_local)) @ rest
-            poses[pb.name] = poses[pb.parent.name] @ offset @ basis
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    to_armature = object_to_armature(obj.evaluated_get(depsgraph), arm.evaluated_get(depsgraph))
-    slot_pose = np.stack([poses[name] for name in src.bone_names], axis=1)
-    return slot_pose, to_armature
-
-
-def _quaternion_matrices(q):
-    """(F,3,3) rotations of (F,4) quaternions (w, x, y, z), normalized first
-    as Blender's pose evaluation does."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], 1)
-
-
-def _euler_matrices(e, order):
-    """(F,3,3) rotations of (F,3) Euler angles in Blender's order ('XYZ' means
-    X first, then Y, then Z: R = Rz Ry Rx)."""
-    c, s = np.cos(e), np.sin(e)
-    one, zero = np.ones(len(e)), np.zeros(len(e))
-    axes = {
-        "X": np.stack([np.stack([one, zero, zero], -1), np.stack([zero, c[:, 0], -s[:, 0]], -1),
-                       np.stack([zero, s[:, 0], c[:, 0]], -1)], 1),
-        "Y": np.stack([np.stack([c[:, 1], zero, s[:, 1]], -1), np.stack([zero, one, zero], -1),
-                       np.stack([-s[:, 1], zero, c[:, 1]], -1)], 1),
-        "Z": np.stack([np.stack([c[:, 2], -s[:, 2], zero], -1),
-                       np.stack([s[:, 2], c[:, 2], zero], -1), np.stack([zero, zero, one], -1)], 1),
-    }
-    out = axes[order[0]]
-    for axis in order[1:]:
-        out = axes[axis] @ out
-    return out
-
-
-def _direct(sources, frames, own, writers, report, poses):
-    """Deforms every frame from precomputed poses (no scene evaluation at
-    all) into one of two buffers while a writer thread writes the other."""
-    buffers = [{src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32)
-                for src in sources} for _ in range(2)]
-    for src in sources:
-        for m in set(own.values()):
-            src.prepare(m, src.obj.skinkit.blend_group)
-    work, free = queue.Queue(), queue.Queue()
-    free.put(0)
-    free.put(1)
-    failure = []
-
-    def write():
-        try:
-            while True:
-                k = work.get()
-                if k is None:
-                    return
-                for src in sources:
-                    writers[src.obj.name].write(buffers[k][src.obj.name])
-                free.put(k)
-        except BaseException as e:
-            failure.append(e)
-            free.put(-1)
-
-    writer = threading.Thread(target=write, name="SkinKit bake writer")
-    writer.start()
-    try:
-        for i in range(len(frames)):
-            k = free.get()
-            if k < 0 or failure:
-                break
-            for src, (pose, to_armature) in zip(sources, poses):
-                name = src.obj.name
-                src.deform(own[name], FrameInputs(pose[i], to_armature, None, None, None),
-                           buffers[k][name], dqs_scale=dqs_scale_mode(src.obj.skinkit))
-            work.put(k)
-            if report is not None:
-                report(i + 1)
-    finally:
-        work.put(None)
-        writer.join()
-    if failure:
-        raise failure[0]
-
-
-def _pipelined(sources, frames, own, writers, report):
-    """The fast path: Blender evaluates only the armatures, frame after frame,
-    on this thread, while a worker thread deforms the previous frames
-    natively and writes them (the native deform and file writes release the
-    GIL, so the two overlap)."""
-    work = queue.Queue(maxsize=8)
-    failure = []
-
-    def consume():
-        try:
-            while True:
-                item = work.get()
-                if item is None:
-                    return
-                for src, (name, mode, inputs) in zip(sources, item):
-                    src.deform(own[name], inputs, outs[name], dqs_scale=mode)
-                    writers[name].write(outs[name])
-        except BaseException as e:  # reported on the main thread
-            failure.append(e)
-            while work.get() is not None:  # drain so the producer never blocks
-                pass
-
-    # Everything bpy the worker needs is read here, on the main thread.
-    outs = {src.obj.name: np.empty((src.num_vertices, 3), dtype=np.float32) for src in sources}
-    modes = {src.obj.name: dqs_scale_mode(src.obj.skinkit) for src in sources}
-    worker = threading.Thread(target=consume, name="SkinKit bake")
-    worker.start()
-    scene = bpy.context.scene
-    try:
-        for src in sources:
-            for m in set(own.values()):
-                src.prepare(m, src.obj.skinkit.blend_group)
-        with modifiers_muted([src.obj for src in sources]):
-            for i, frame in enumerate(frames):
-                if failure:
-                    break
-                scene.frame_set(frame)
-                depsgraph = bpy.context.evaluated_depsgraph_get()
-                item = []
-                for src in sources:
-                    inputs = src.frame_inputs(depsgraph)
-                    # The worker needs this frame's inputs after the next frame_set.
-                    shape = inputs.shape_state
-                    if shape is not None:
-                        shape = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in shape)
-                    name = src.obj.name
-                    item.append((name, modes[name], inputs._replace(
-                        pose=inputs.pose.copy(),
-                        object_to_armature=inputs.object_to_armature.copy(),
-                        shape_state=shape)))
-                work.put(item)
-                if report is not None:
-                    report(i + 1)
-    finally:
-        work.put(None)
-        worker.join()
-    if failure:
-        raise failure[0]
+    written = job.finish()
+    return written, time.perf_counter() - start
 
 
 def _own_method(obj):

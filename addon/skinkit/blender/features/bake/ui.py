@@ -1,7 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""skinkit.bake, the operator: in a window a few frames per timer tick
-(progress, Esc cancels, no partial file), in background mode all at once."""
+"""skinkit.bake, the operator: invoked from the SkinKit panel's Bake
+sub-panel, File > Export > SkinKit Point Cache or F3, it opens Blender's file
+browser with the options; in a window it bakes as many frames as fit in a
+tenth of a second per timer tick (progress, Esc cancels, no partial file), in
+background mode all at once. skinkit.play_point_cache plays a cache on the
+active mesh at the frames it was baked on."""
 
+import os
 import time
 
 import bpy
@@ -18,6 +23,7 @@ class SKINKIT_OT_bake(bpy.types.Operator):
     filepath: bpy.props.StringProperty(
         name="File", subtype='FILE_PATH', default="//{object}.pc2",
         description="Cache file; {object} is replaced by each object's name")
+    filter_glob: bpy.props.StringProperty(default="*.pc2;*.mdd", options={'HIDDEN'})
     frame_start: bpy.props.IntProperty(name="Start", default=-1,
                                        description="First frame (-1: the scene's)")
     frame_end: bpy.props.IntProperty(name="End", default=-1,
@@ -36,6 +42,42 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         name="Add Subdivided Mesh", default=True,
         description="With Subdivide: add an object with the subdivided topology playing the "
                     "cache through a Mesh Cache modifier")
+    steps_seconds = 0.1  # frames per timer tick: as many as fit in this
+
+    def invoke(self, context, event):
+        """Blender's file browser with the options; the frames default to the scene's."""
+        scene = context.scene
+        if self.frame_start < 0:
+            self.frame_start = scene.frame_start
+        if self.frame_end < 0:
+            self.frame_end = scene.frame_end
+        if not self.filepath:
+            self.filepath = "//{object}.pc2"
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+    def check(self, context):
+        """Keeps the file's extension in step with the format."""
+        stem, ext = os.path.splitext(self.filepath)
+        want = "." + self.format.lower()
+        if ext.lower() in (".pc2", ".mdd") and ext.lower() != want:
+            self.filepath = stem + want
+            return True
+        return False
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        col = layout.column(align=True)
+        col.prop(self, "frame_start")
+        col.prop(self, "frame_end")
+        layout.prop(self, "format")
+        layout.prop(self, "method")
+        layout.prop(self, "subdivision_levels")
+        row = layout.row()
+        row.active = self.subdivision_levels > 0
+        row.prop(self, "make_mesh")
+        layout.label(text="{object}: each object's name", icon='INFO')
 
     @classmethod
     def poll(cls, context):
@@ -54,6 +96,10 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         objects = list(dict.fromkeys(objects))
         if len(objects) > 1 and "{object}" not in self.filepath:
             self.report({'ERROR'}, "Several objects: put {object} in the file name")
+            return {'CANCELLED'}
+        if os.path.isdir(bpy.path.abspath(self.filepath)) or not os.path.basename(self.filepath):
+            self.report({'ERROR'}, "Give the cache a file name, e.g. {object}.%s"
+                        % self.format.lower())
             return {'CANCELLED'}
 
         def path_for(obj):
@@ -93,10 +139,9 @@ class SKINKIT_OT_bake(bpy.types.Operator):
                 return {'PASS_THROUGH'}
             return {'RUNNING_MODAL'}
         try:
-            tick = time.perf_counter()
-            done = False
-            while not done and time.perf_counter() - tick < 0.1:
-                done = self._job.step(1)
+            # One call per tick: the modifiers are muted and restored once per
+            # call, not per frame (each restore costs Blender a full update).
+            done = self._job.step(seconds=self.steps_seconds)
         except Exception as e:  # the job has removed its partial files
             self._end_modal(context)
             self.report({'ERROR'}, str(e))
@@ -146,6 +191,75 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         return {'FINISHED'}
 
 
-CLASSES = (SKINKIT_OT_bake,)
+class SKINKIT_OT_play_point_cache(bpy.types.Operator):
+    """Play a point cache (PC2 or MDD) on the active mesh through a Mesh Cache modifier, its first sample on the first baked frame"""
+    bl_idname = "skinkit.play_point_cache"
+    bl_label = "Play Point Cache"
+    bl_options = {'REGISTER', 'UNDO'}
 
-register, unregister = bpy.utils.register_classes_factory(CLASSES)
+    filepath: bpy.props.StringProperty(name="File", subtype='FILE_PATH')
+    filter_glob: bpy.props.StringProperty(default="*.pc2;*.mdd", options={'HIDDEN'})
+    frame_start: bpy.props.IntProperty(
+        name="First Baked Frame", default=1,
+        description="The scene frame the cache's first sample was baked on")
+
+    @classmethod
+    def poll(cls, context):
+        return context.object is not None and context.object.type == 'MESH'
+
+    def invoke(self, context, event):
+        self.frame_start = context.scene.frame_start
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+    def execute(self, context):
+        ext = os.path.splitext(self.filepath)[1].lower()
+        if ext not in (".pc2", ".mdd"):
+            self.report({'ERROR'}, "Pick a .pc2 or .mdd file")
+            return {'CANCELLED'}
+        obj = context.object
+        bake.play_cache(obj, self.filepath, ext[1:].upper(), self.frame_start)
+        return {'FINISHED'}
+
+
+class SKINKIT_PT_bake(bpy.types.Panel):
+    bl_label = "Bake"
+    bl_idname = "SKINKIT_PT_bake"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "modifier"
+    bl_parent_id = "SKINKIT_PT_skinning"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH'
+
+    def draw(self, context):
+        layout = self.layout
+        scene = context.scene
+        layout.label(text="Frames %d-%d of the scene" % (scene.frame_start, scene.frame_end))
+        row = layout.row(align=True)
+        row.operator_context = 'INVOKE_DEFAULT'
+        row.operator("skinkit.bake", text="Bake Point Cache...", icon='EXPORT')
+        row.operator("skinkit.play_point_cache", text="Play...", icon='PLAY')
+
+
+def menu_export(self, context):
+    self.layout.operator_context = 'INVOKE_DEFAULT'
+    self.layout.operator(SKINKIT_OT_bake.bl_idname, text="SkinKit Point Cache (.pc2, .mdd)")
+
+
+CLASSES = (SKINKIT_OT_bake, SKINKIT_OT_play_point_cache, SKINKIT_PT_bake)
+_register, _unregister = bpy.utils.register_classes_factory(CLASSES)
+
+
+def register():
+    _register()
+    bpy.types.TOPBAR_MT_file_export.append(menu_export)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_export.remove(menu_export)
+    _unregister()
