@@ -25,7 +25,7 @@ def test_bake_matches_armature_modifier_and_restores_modifiers():
     shown = [m.show_viewport for m in obj.modifiers]
     src = bake.bake_source(obj)
     got = {f: out[(obj.name, "DQS")].copy() for f, out in bake.deform_frames([src], frames, ["DQS"])}
-    src.close()
+    bake.release(src)
     assert [m.show_viewport for m in obj.modifiers] == shown
     diag = harness.bbox_diagonal(harness.rest_positions(obj))
     for f in frames:
@@ -43,7 +43,7 @@ def test_pc2_loads_in_mesh_cache_modifier():
         for f, out in bake.deform_frames([src], frames, ["LBS"]):
             w.write(out[(obj.name, "LBS")])
             baked[f] = out[(obj.name, "LBS")].copy()
-    src.close()
+    bake.release(src)
     for m in list(obj.modifiers):
         obj.modifiers.remove(m)
     obj.parent = None

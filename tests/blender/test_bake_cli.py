@@ -120,7 +120,7 @@ def test_direct_path_from_the_actions_equals_blenders_evaluation():
         frames = list(range(scene.frame_start, scene.frame_end + 1))
         src = bake.bake_source(obj)
         assert (bake.direct_poses(src, frames) is not None) == eligible, fixture
-        src.close()
+        bake.release(src)
         folder = tempfile.mkdtemp()
         out = {}
         for direct in (True, False):
@@ -144,7 +144,7 @@ def test_bbone_bake_takes_the_serial_path_and_equals_the_live_deformer():
         live[f] = harness.evaluated_positions(obj)
     src = bake.bake_source(obj)
     assert src.slots.has_bbones and bake.direct_poses(src, frames) is None
-    src.close()
+    bake.release(src)
     path = os.path.join(tempfile.mkdtemp(), "tube.pc2")
     bake.bake_to_files([obj], frames, "PC2", lambda o: path, progress=False)
     data, _ = point_cache.read_pc2(path)
@@ -190,7 +190,95 @@ def test_command_line_bakes_with_clear_exit_codes():
         assert abc.returncode == 3 and "Alembic" in abc.stderr, abc.stderr[-1000:]
     missing = subprocess.run([WRAPPER, fixture, "--object", "Nobody", "--out", out],
                              capture_output=True, text=True, env=wrapper_env(), timeout=300)
-    assert missing.returncode == 3 and "Nobody" in missing.stderr, missing.stderr[-500:]
+    assert missing.returncode == 2 and "Nobody" in missing.stderr, missing.stderr[-500:]
+
+
+def run_wrapper(*args):
+    return subprocess.run([WRAPPER] + list(args), capture_output=True, text=True,
+                          env=wrapper_env(), timeout=300)
+
+
+def test_help_needs_no_blend_file_and_bad_arguments_exit_2_writing_nothing():
+    for args in (["--help"], ["-h"], [harness.fixture_path("01_bend_tube"), "--help"]):
+        r = run_wrapper(*args)
+        assert r.returncode == 0 and "usage: skinkit-bake" in r.stdout and "exit codes" in r.stdout, \
+            (args, r.returncode, r.stdout[-300:], r.stderr[-300:])
+    r = run_wrapper()
+    assert r.returncode == 2 and "no .blend file" in r.stderr, r.stderr
+    fixture = harness.fixture_path("01_bend_tube")
+    folder = tempfile.mkdtemp()
+    out = os.path.join(folder, "{object}.{ext}")
+    for args, needle in ((["--chunk", "a/b"], "--chunk"), (["--chunk", "3"], "--chunk"),
+                         (["--chunk", "4/3"], "1 <= i <= n"), (["--subdivide", "-1"], "--subdivide"),
+                         (["--subdivide", "x"], "--subdivide"), (["--frames", "9-2"], "empty"),
+                         (["--format", "abc", "--chunk", "1/2"], "--chunk"),
+                         (["--out", os.path.join(folder, "{nope}.pc2")], "{nope}"),
+                         (["--object", "Armature"], "not a mesh")):
+        r = run_wrapper(fixture, "--out", out, *args)
+        assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr, \
+            (args, r.returncode, r.stderr[-800:])
+    assert os.listdir(folder) == []
+
+
+def two_tubes_blend():
+    """A saved file with two bound-able tubes on one armature."""
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    other = obj.copy()
+    other.data = obj.data.copy()
+    other.name = "Tube2"
+    bpy.context.scene.collection.objects.link(other)
+    path = harness.temp_blend("two_tubes")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    return path
+
+
+def test_several_meshes_to_one_file_is_refused_before_anything_is_written():
+    blend = two_tubes_blend()
+    folder = tempfile.mkdtemp()
+    r = run_wrapper(blend, "--frames", "1-4", "--out", os.path.join(folder, "one.pc2"))
+    assert r.returncode == 2 and "{object}" in r.stderr and "Traceback" not in r.stderr, \
+        r.stderr[-800:]
+    assert os.listdir(folder) == []
+    r = run_wrapper(blend, "--frames", "1-4", "--out", os.path.join(folder, "{object}.pc2"))
+    assert r.returncode == 0, r.stderr[-800:]
+    assert sorted(os.listdir(folder)) == ["Tube.pc2", "Tube2.pc2"]
+    from skinkit.core import point_cache
+    for name in ("Tube", "Tube2"):
+        data, _ = point_cache.read_pc2(os.path.join(folder, name + ".pc2"))
+        assert data.shape == (4, len(bpy.data.objects[name].data.vertices), 3)
+
+
+def test_alembic_makes_its_folder():
+    from skinkit.blender import compat
+    if not compat.has_alembic():
+        return  # test_command_line_bakes_with_clear_exit_codes checks the message
+    folder = os.path.join(tempfile.mkdtemp(), "not", "there")
+    r = run_wrapper(harness.fixture_path("02_twist_forearm"), "--frames", "1-3", "--format", "abc",
+                    "--out", os.path.join(folder, "{blend}.{ext}"))
+    assert r.returncode == 0 and os.path.exists(os.path.join(folder, "02_twist_forearm.abc")), \
+        r.stderr[-800:]
+
+
+def test_a_subdivided_bake_writes_the_mesh_it_plays_on():
+    from skinkit.core import point_cache
+    folder = tempfile.mkdtemp()
+    r = run_wrapper(harness.fixture_path("01_bend_tube"), "--frames", "3-12", "--subdivide", "1",
+                    "--out", os.path.join(folder, "{object}.{ext}"))
+    assert r.returncode == 0, r.stderr[-1500:]
+    assert sorted(os.listdir(folder)) == ["Tube.pc2", "Tube.subdivided.blend"], os.listdir(folder)
+    data, _ = point_cache.read_pc2(os.path.join(folder, "Tube.pc2"))
+    harness.factory_reset()
+    scene = bpy.context.scene
+    with bpy.data.libraries.load(os.path.join(folder, "Tube.subdivided.blend")) as (src, dst):
+        dst.objects = list(src.objects)
+    (obj,) = dst.objects
+    scene.collection.objects.link(obj)
+    assert len(obj.data.vertices) == data.shape[1] > 514
+    for i, f in enumerate(range(3, 13)):
+        scene.frame_set(f)
+        np.testing.assert_allclose(harness.evaluated_positions(obj), data[i], atol=1e-6,
+                                   err_msg="frame %d" % f)
 
 
 def test_chunks_from_parallel_processes_merge_into_the_single_process_file():

@@ -165,7 +165,7 @@ def test_bake_matches_the_live_deformer_for_every_method():
         for m in methods:
             np.testing.assert_allclose(out[(obj.name, m)], live[(m, f)], atol=1e-5,
                                        err_msg="%s frame %d" % (m, f))
-    src.close()
+    bake.release(src)
 
 
 harness.run(globals())

@@ -19,6 +19,7 @@ import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
 from ....core import ik as core_ik
+from ....core import pose as core_pose
 from ... import compat
 
 _fk = {}       # (armature name, bone name) -> the FK matrix_basis under the IK
@@ -62,13 +63,22 @@ def _point(obj, bone_name, arm):
     return arm.matrix_world.inverted_safe() @ world
 
 
-def _parent_frame(arm, bone):
-    """Pose-space matrix a bone's basis is applied in: parent pose @ offset."""
-    rest = bone.bone.matrix_local
+def _parent_frame(arm, bone, parent_pose=None):
+    """Pose-space matrix a bone's basis is applied in (Blender's parent rule,
+    core.pose.parent_frame): parent pose @ offset. parent_pose: the parent's
+    pose matrix if not its current one."""
     parent = bone.parent
     if parent is None:
-        return rest.copy()
-    return parent.matrix @ parent.bone.matrix_local.inverted() @ rest
+        return Matrix(core_pose.parent_frame(np.array(bone.bone.matrix_local)).tolist())
+    return Matrix(core_pose.parent_frame(
+        np.array(bone.bone.matrix_local), np.array(parent.bone.matrix_local),
+        np.array(parent.matrix if parent_pose is None else parent_pose)).tolist())
+
+
+def _offset(parent, child):
+    """child's rest in parent's rest space (core.pose.offset), as a Matrix."""
+    return Matrix(core_pose.offset(np.array(parent.bone.matrix_local),
+                                   np.array(child.bone.matrix_local)).tolist())
 
 
 def _about(point, rotation):
@@ -106,7 +116,7 @@ def solve_chain(chain, arm):
     b_up, b_lo = _fk_basis(arm, upper), _fk_basis(arm, lower)
     frame_up = _parent_frame(arm, upper)
     pose_up = frame_up @ b_up
-    offset_lo = upper.bone.matrix_local.inverted() @ lower.bone.matrix_local
+    offset_lo = _offset(upper, lower)
     pose_lo = pose_up @ offset_lo @ b_lo
     root, mid = pose_up.translation.copy(), pose_lo.translation.copy()
     if chain.end and chain.end in arm.pose.bones:
@@ -160,9 +170,8 @@ def _solved_pose(arm, written):
     for pb in arm.pose.bones:  # parents come before children
         parent = pb.parent
         if pb.name in written or (parent is not None and parent.name in poses):
-            frame = _parent_frame(arm, pb) if parent is None or parent.name not in poses else \
-                poses[parent.name] @ parent.bone.matrix_local.inverted() @ pb.bone.matrix_local
-            poses[pb.name] = frame @ pb.matrix_basis
+            parent_pose = poses.get(parent.name) if parent is not None else None
+            poses[pb.name] = _parent_frame(arm, pb, parent_pose) @ pb.matrix_basis
     return poses
 
 
@@ -213,7 +222,7 @@ def _joint_positions(arm, chain, bases_up, bases_lo, frames_up):
     and parent frames: root, mid and end, and a point off each bone's axis
     (half its length along its local X), so that bone roll counts too."""
     upper, lower = arm.pose.bones[chain.upper], arm.pose.bones[chain.lower]
-    offset_lo = upper.bone.matrix_local.inverted() @ lower.bone.matrix_local
+    offset_lo = _offset(upper, lower)
     tip = Vector((0.0, lower.bone.length, 0.0))
     side_up = Vector((0.5 * upper.bone.length, 0.0, 0.0))
     side_lo = Vector((0.5 * lower.bone.length, 0.0, 0.0))
