@@ -1,11 +1,21 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Bake throughput, same scene, same frames, same run: SkinKit's bake
-(armature-only evaluation, native deform, native file) against a
-hand-written frame_set + foreach_get loop writing PC2 and against Blender's
-bundled PC2 exporter (io_export_pc2, where this Blender has it).
+"""Bake throughput on a real character, same scene, same frames, same run:
+SkinKit's bake (the bound skin reused, poses straight from the action where
+that equals Blender, native deform, a writer thread) against the plain-bpy
+route a script would take (frame_set, the evaluated mesh through Blender's
+own Armature modifier, foreach_get, PC2 written with the same writer).
 
     BLENDER_USER_SCRIPTS=build blender -b --factory-startup -noaudio --addons skinkit \\
-        --python benchmarks/bake_throughput.py -- [--vertices 50000] [--frames 250]
+        --python benchmarks/bake_throughput.py -- [--levels 4] [--frames 48 250] [--repeat 3]
+
+The character is blend_fixtures/05_real_character.blend (the artist's rig,
+weights and walk); its mesh is refined with Blender's Subdivision Surface
+(applied before the Armature modifier, weights interpolated) to about 60k
+vertices at --levels 4, and its 31-frame clip loops (a Cycles modifier on
+each F-curve) to fill the longer shots. Each figure is the best of --repeat
+runs; SkinKit's time is the whole bake call (setup, every frame, files
+renamed), so the fixed cost per bake is in it, and is printed apart: the
+intercept of the time over the shot lengths, and a one-frame bake.
 """
 
 import argparse
@@ -17,28 +27,47 @@ import time
 import bpy
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import blender_live_update as live  # noqa: E402
+HERE = os.path.dirname(os.path.abspath(__file__))
+FIXTURE = os.path.join(HERE, "..", "blend_fixtures", "05_real_character.blend")
 
 
-def animate(arm, frames):
-    for pb in arm.pose.bones:
-        pb.rotation_mode = 'QUATERNION'
-    for f in (1, frames // 2, frames):
-        for i, pb in enumerate(arm.pose.bones):
-            a = 0.03 * np.sin(0.3 * i + f * 0.05)
-            pb.rotation_quaternion = (np.cos(a), np.sin(a), 0.0, 0.0)
-            pb.keyframe_insert("rotation_quaternion", frame=f)
-    bpy.context.scene.frame_start, bpy.context.scene.frame_end = 1, frames
+def parse_args():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    p = argparse.ArgumentParser(prog="bake_throughput")
+    p.add_argument("--levels", type=int, default=4, help="Subdivision Surface levels")
+    p.add_argument("--frames", type=int, nargs="+", default=[48, 250])
+    p.add_argument("--repeat", type=int, default=3)
+    return p.parse_args(argv)
 
 
-def hand_written(obj, frames, path):
+def character(levels):
+    bpy.ops.wm.open_mainfile(filepath=os.path.abspath(FIXTURE))
+    obj = bpy.data.objects["Figure"]
+    view_layer = bpy.context.view_layer
+    for o in view_layer.objects:
+        o.select_set(o == obj)
+    view_layer.objects.active = obj
+    if levels > 0:
+        sub = obj.modifiers.new("Subdivide", 'SUBSURF')
+        sub.levels = levels
+        bpy.ops.object.modifier_move_to_index(modifier=sub.name, index=0)
+        bpy.ops.object.modifier_apply(modifier=sub.name)
+    arm = bpy.data.objects["Armature"]
+    action = arm.animation_data.action
+    for fc in action.fcurves:
+        fc.modifiers.new('CYCLES')  # the clip loops: its own walk, as long as the shot
+    action.update_tag()  # else Blender keeps evaluating its copy without the modifiers
+    return obj, arm
+
+
+def plain_bpy(obj, frames, path):
+    """frame_set, evaluated mesh (Blender's Armature modifier), foreach_get, PC2."""
     from skinkit.core import point_cache
     scene = bpy.context.scene
     start = time.perf_counter()
-    with point_cache.PC2Writer(path, len(obj.data.vertices), 1) as w:
+    with point_cache.PC2Writer(path, len(obj.data.vertices), frames[0]) as w:
         co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
-        for f in range(1, frames + 1):
+        for f in frames:
             scene.frame_set(f)
             mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
             mesh.vertices.foreach_get("co", co)
@@ -46,47 +75,59 @@ def hand_written(obj, frames, path):
     return time.perf_counter() - start
 
 
-def bundled_exporter(obj, frames, path):
-    import addon_utils
-    if addon_utils.enable("io_export_pc2", default_set=True) is None:
-        return None
-    for o in bpy.context.view_layer.objects:
-        o.select_set(o == obj)
-    bpy.context.view_layer.objects.active = obj
+def skinkit_bake(obj, frames, path):
+    from skinkit.blender.features.bake import bake
     start = time.perf_counter()
-    bpy.ops.export_shape.pc2(filepath=path, check_existing=False, rot_x90=False,
-                             world_space=False, apply_modifiers=True, range_start=1,
-                             range_end=frames)
+    bake.bake_to_files([obj], frames, "PC2", lambda o: path, progress=False)
     return time.perf_counter() - start
 
 
+def best(fn, repeat):
+    return min(fn() for _ in range(repeat))
+
+
 def main():
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-    p = argparse.ArgumentParser(prog="bake_throughput")
-    p.add_argument("--vertices", type=int, default=50000)
-    p.add_argument("--frames", type=int, default=250)
-    args = p.parse_args(argv)
+    args = parse_args()
     from skinkit.blender.features.bake import bake
-    obj = live.build_scene(args.vertices)
-    arm = bpy.data.objects["Rig"]
-    animate(arm, args.frames)
-    folder = tempfile.mkdtemp()
-    t_hand = hand_written(obj, args.frames, os.path.join(folder, "hand.pc2"))
-    t_bundled = bundled_exporter(obj, args.frames, os.path.join(folder, "bundled.pc2"))
-    _, t_skinkit = bake.bake_to_files([obj], list(range(1, args.frames + 1)), "PC2",
-                                      lambda o: os.path.join(folder, "skinkit.pc2"), "LBS",
-                                      progress=False)
-    n = args.frames
-    print("Blender %s, %d vertices, %d frames (frames/s):" % (bpy.app.version_string,
-                                                            len(obj.data.vertices), n))
-    print("  hand-written frame_set + foreach_get: %.1f" % (n / t_hand))
-    if t_bundled is not None:
-        print("  bundled PC2 exporter:                 %.1f" % (n / t_bundled))
-    else:
-        print("  bundled PC2 exporter:                 not bundled with this Blender")
-    print("  SkinKit bake:                         %.1f  (%.1fx the hand-written route%s)"
-          % (n / t_skinkit, t_hand / t_skinkit,
-             ", %.1fx the bundled exporter" % (t_bundled / t_skinkit) if t_bundled else ""))
+    from skinkit.core import point_cache
+    obj, arm = character(args.levels)
+    scene = bpy.context.scene
+    folder = tempfile.mkdtemp(prefix="skinkit_bake_bench_")
+    shots = {n: list(range(scene.frame_start, scene.frame_start + n)) for n in args.frames}
+    plain = {n: best(lambda: plain_bpy(obj, shots[n], os.path.join(folder, "plain.pc2")),
+                     args.repeat) for n in args.frames}
+    truth = point_cache.read_pc2(os.path.join(folder, "plain.pc2"))[0]  # the longest shot last
+    view_layer = bpy.context.view_layer
+    for o in view_layer.objects:
+        o.select_set(o == obj)
+    view_layer.objects.active = obj
+    assert bpy.ops.skinkit.bind() == {'FINISHED'}
+    obj.skinkit.method = 'LBS'
+    src = bake.bake_source(obj)
+    reason = bake.direct_reason(src)
+    bake.release(src)
+    ours = {n: best(lambda: skinkit_bake(obj, shots[n], os.path.join(folder, "skinkit.pc2")),
+                    args.repeat) for n in args.frames}
+    got = point_cache.read_pc2(os.path.join(folder, "skinkit.pc2"))[0]
+    diag = float(np.linalg.norm(truth[0].max(0) - truth[0].min(0)))
+    err = float(np.linalg.norm(got - truth, axis=2).max()) / diag
+    one = best(lambda: skinkit_bake(obj, shots[args.frames[0]][:1],
+                                    os.path.join(folder, "one.pc2")), args.repeat)
+    print("Blender %s, %s: %d vertices (Subdivision Surface %d), %d bones"
+          % (bpy.app.version_string, os.path.basename(FIXTURE), len(obj.data.vertices),
+             args.levels, len(arm.data.bones)))
+    print("  SkinKit path: %s" % ("poses from the action" if reason is None
+                                 else "Blender evaluates each frame (%s)" % reason))
+    print("  largest difference from the Armature modifier: %.2g of the size" % err)
+    print("  %6s %14s %14s %8s" % ("frames", "plain bpy f/s", "SkinKit f/s", "ratio"))
+    for n in args.frames:
+        print("  %6d %14.1f %14.1f %7.1fx" % (n, n / plain[n], n / ours[n], plain[n] / ours[n]))
+    if len(args.frames) >= 2:
+        a, b = args.frames[0], args.frames[-1]
+        per_frame = (ours[b] - ours[a]) / (b - a)
+        print("  SkinKit fixed cost per bake: %.1f ms (intercept over %d and %d frames), "
+              "%.2f ms per frame; a one-frame bake: %.1f ms"
+              % (1000 * (ours[a] - a * per_frame), a, b, 1000 * per_frame, 1000 * one))
 
 
 main()

@@ -193,6 +193,19 @@ def test_an_armature_under_an_animated_parent_and_a_mesh_that_moves_relative_to_
     check(obj, [1, 8, 16, 24], False, "animated mesh object")
 
 
+def test_the_fast_path_reads_the_action_blender_evaluates():
+    """An F-curve modifier added by a script without an update tag is not in
+    the copy Blender evaluates: the bake must follow Blender, not the edit."""
+    obj, arm, scene = tube()
+    for fc in arm.animation_data.action.fcurves:
+        fc.modifiers.new('CYCLES')
+    check(obj, [1, 12, 30, 41], True, "untagged F-curve modifiers")
+    arm.animation_data.action.update_tag()
+    truth = check(obj, [1, 12, 30, 41], True, "tagged F-curve modifiers")
+    np.testing.assert_allclose(truth[41], harness.armature_modifier_truth(obj, False, [18])[18],
+                               atol=1e-5)  # 41 cycles back onto 18 (keys at 1 and 24)
+
+
 def test_a_bound_mesh_bakes_with_the_live_deformers_own_skin():
     obj, arm, scene = tube()
     harness.bind(obj)

@@ -409,17 +409,20 @@ def direct_poses(src, frames):
         return None
     arm, obj = src.armature, src.obj
     scene = bpy.context.scene
-    pose_bones = arm.pose.bones
+    # The evaluated armature: its action and channels are exactly what Blender
+    # evaluates (a script's edit that was not tagged for an update included).
+    arm_eval = arm.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    pose_bones = arm_eval.pose.bones
     count = len(frames)
     slots = [pose_bones.find(name) for name in src.bone_names]
-    if arm.data.pose_position == 'REST':
+    if arm_eval.data.pose_position == 'REST':
         rests = np.stack([np.array(pose_bones[i].bone.matrix_local, dtype=np.float64)
                           for i in slots])
         pose = np.broadcast_to(rests, (count,) + rests.shape)
         return DirectPoses(pose, _constant_object_to_armature(obj, arm))
     times = [evaluation_time(scene, f) for f in frames]
     curves = {}
-    for fc in _live_curves(compat.action_fcurves(arm)):
+    for fc in _live_curves(compat.action_fcurves(arm_eval) or []):
         m = _BONE_CHANNEL.match(fc.data_path)
         if m is not None:
             name = m.group(1).replace('\\"', '"').replace("\\\\", "\\")
