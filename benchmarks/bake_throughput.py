@@ -130,4 +130,5 @@ def main():
               % (1000 * (ours[a] - a * per_frame), a, b, 1000 * per_frame, 1000 * one))
 
 
-main()
+if __name__ == "__main__":
+    main()
