@@ -50,8 +50,9 @@ def character(levels):
     if levels > 0:
         sub = obj.modifiers.new("Subdivide", 'SUBSURF')
         sub.levels = levels
-        bpy.ops.object.modifier_move_to_index(modifier=sub.name, index=0)
-        bpy.ops.object.modifier_apply(modifier=sub.name)
+        with bpy.context.temp_override(object=obj, active_object=obj):
+            bpy.ops.object.modifier_move_to_index(modifier=sub.name, index=0)
+            bpy.ops.object.modifier_apply(modifier=sub.name)
     arm = bpy.data.objects["Armature"]
     action = arm.animation_data.action
     for fc in action.fcurves:

@@ -42,19 +42,27 @@ def report_and_quit(text):
     bpy.ops.wm.quit_blender()
 
 
-def start():
+def setup():
+    """Runs as the script starts (a window's context): the scene, bound, and
+    the all-at-once bake."""
     from skinkit.blender.features.bake import bake
     obj, _ = bake_throughput.character(ARGS.levels)
     view_layer = bpy.context.view_layer
     for o in view_layer.objects:
         o.select_set(o == obj)
     view_layer.objects.active = obj
-    assert bpy.ops.skinkit.bind() == {'FINISHED'}
+    with bpy.context.temp_override(object=obj, active_object=obj, selected_objects=[obj]):
+        assert bpy.ops.skinkit.bind() == {'FINISHED'}
     scene = bpy.context.scene
     frames = list(range(scene.frame_start, scene.frame_start + ARGS.frames))
     _, seconds = bake.bake_to_files([obj], frames, "PC2",
                                     lambda o: os.path.join(FOLDER, "at_once.pc2"), progress=False)
     state.update(obj=obj, frames=frames, at_once=seconds)
+
+
+def start():
+    """From a timer, once the window runs: the modal bake."""
+    obj, frames = state["obj"], state["frames"]
     window = bpy.context.window_manager.windows[0]
     area = max(window.screen.areas, key=lambda a: a.width * a.height)
     state["path"] = os.path.join(FOLDER, "modal.pc2")
@@ -92,4 +100,5 @@ def step():
     return None
 
 
+setup()
 bpy.app.timers.register(step, first_interval=1.0)

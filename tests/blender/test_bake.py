@@ -119,4 +119,16 @@ def test_main_job_script_runs_and_reports_agreement():
     assert build  # ran with the built add-on
 
 
+
+def test_the_bake_is_in_the_panel_and_in_file_export():
+    from skinkit.blender.features.bake import ui
+    panel = bpy.types.SKINKIT_PT_bake
+    assert panel.bl_parent_id == "SKINKIT_PT_skinning" and 'DEFAULT_CLOSED' in panel.bl_options
+    assert ui.menu_export in bpy.types.TOPBAR_MT_file_export._dyn_ui_initialize()
+    props = bpy.ops.skinkit.bake.get_rna_type().properties.keys()
+    for name in ("filepath", "frame_start", "frame_end", "format", "method", "subdivision_levels"):
+        assert name in props, name
+    assert hasattr(bpy.types, "SKINKIT_OT_play_point_cache")
+
+
 harness.run(globals())

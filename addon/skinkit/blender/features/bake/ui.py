@@ -42,7 +42,8 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         name="Add Subdivided Mesh", default=True,
         description="With Subdivide: add an object with the subdivided topology playing the "
                     "cache through a Mesh Cache modifier")
-    steps_seconds = 0.1  # frames per timer tick: as many as fit in this
+    steps_seconds = 0.1  # frames per timer tick: as many as fit in this, at least
+    longest_step = 5.0   # and never longer than this
 
     def invoke(self, context, event):
         """Blender's file browser with the options; the frames default to the scene's."""
@@ -113,6 +114,7 @@ class SKINKIT_OT_bake(bpy.types.Operator):
             self.report({'ERROR'}, str(e))
             return {'CANCELLED'}
         self._time0 = time.perf_counter()
+        self._last_tick = None
         wm = context.window_manager
         if context.window is None or bpy.app.background:
             return self._finish(context, self._run_all)
@@ -141,7 +143,15 @@ class SKINKIT_OT_bake(bpy.types.Operator):
         try:
             # One call per tick: the modifiers are muted and restored once per
             # call, not per frame (each restore costs Blender a full update).
-            done = self._job.step(seconds=self.steps_seconds)
+            # The bake gets twice the time the window took since the last tick
+            # (redraws, events), so it keeps two thirds of the wall time or
+            # more however slowly the window draws (a software-rendered window
+            # can take seconds per redraw), and Esc answers within a tick.
+            now = time.perf_counter()
+            outside = now - self._last_tick if self._last_tick is not None else 0.0
+            budget = max(self.steps_seconds, min(2.0 * outside, self.longest_step))
+            done = self._job.step(seconds=budget)
+            self._last_tick = time.perf_counter()
         except Exception as e:  # the job has removed its partial files
             self._end_modal(context)
             self.report({'ERROR'}, str(e))
