@@ -54,8 +54,9 @@ def character(levels):
             bpy.ops.object.modifier_move_to_index(modifier=sub.name, index=0)
             bpy.ops.object.modifier_apply(modifier=sub.name)
     arm = bpy.data.objects["Armature"]
+    from skinkit.blender import compat
     action = arm.animation_data.action
-    for fc in action.fcurves:
+    for fc in compat.action_fcurves(arm):
         fc.modifiers.new('CYCLES')  # the clip loops: its own walk, as long as the shot
     action.update_tag()  # else Blender keeps evaluating its copy without the modifiers
     return obj, arm

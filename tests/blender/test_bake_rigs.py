@@ -188,8 +188,9 @@ def test_an_armature_under_an_animated_parent_and_a_mesh_that_moves_relative_to_
     check(obj, [1, 8, 16, 24], False, "mesh not parented to a moving armature")
     key(obj, "location", [(1, tuple(obj.location)), (24, (1.0, 2.0, 3.0))])
     arm.parent = None
-    arm.animation_data.action.fcurves.remove(
-        next(fc for fc in arm.animation_data.action.fcurves if fc.data_path == "location"))
+    for f in (1, 24):
+        arm.keyframe_delete("location", frame=f)  # the armature stands still now
+    assert not [fc for fc in harness.fcurves(arm) if fc.data_path == "location"]
     check(obj, [1, 8, 16, 24], False, "animated mesh object")
 
 
@@ -197,7 +198,7 @@ def test_the_fast_path_reads_the_action_blender_evaluates():
     """An F-curve modifier added by a script without an update tag is not in
     the copy Blender evaluates: the bake must follow Blender, not the edit."""
     obj, arm, scene = tube()
-    for fc in arm.animation_data.action.fcurves:
+    for fc in harness.fcurves(arm):
         fc.modifiers.new('CYCLES')
     check(obj, [1, 12, 30, 41], True, "untagged F-curve modifiers")
     arm.animation_data.action.update_tag()
