@@ -14,8 +14,9 @@ weights and walk); its mesh is refined with Blender's Subdivision Surface
 vertices at --levels 4, and its 31-frame clip loops (a Cycles modifier on
 each F-curve) to fill the longer shots. Each figure is the best of --repeat
 runs; SkinKit's time is the whole bake call (setup, every frame, files
-renamed), so the fixed cost per bake is in it, and is printed apart: the
-intercept of the time over the shot lengths, and a one-frame bake.
+renamed), so the fixed cost per bake is in it; it is printed apart as the
+time of a one-frame bake. (An intercept fitted over the shot lengths is not:
+on a loaded machine the longer shot's file writes make it meaningless.)
 """
 
 import argparse
@@ -124,13 +125,8 @@ def main():
     print("  %6s %14s %14s %8s" % ("frames", "plain bpy f/s", "SkinKit f/s", "ratio"))
     for n in args.frames:
         print("  %6d %14.1f %14.1f %7.1fx" % (n, n / plain[n], n / ours[n], plain[n] / ours[n]))
-    if len(args.frames) >= 2:
-        a, b = args.frames[0], args.frames[-1]
-        per_frame = (ours[b] - ours[a]) / (b - a)
-        print("  SkinKit fixed cost per bake: %.1f ms (intercept over %d and %d frames), "
-              "%.2f ms per frame; a one-frame bake: %.1f ms"
-              % (1000 * (ours[a] - a * per_frame), a, b, 1000 * per_frame, 1000 * one))
-
+    print("  SkinKit fixed cost per bake (a one-frame bake, the whole call): %.1f ms"
+          % (1000 * one))
 
 if __name__ == "__main__":
     main()
