@@ -25,7 +25,7 @@ def test_bake_matches_armature_modifier_and_restores_modifiers():
     shown = [m.show_viewport for m in obj.modifiers]
     src = bake.bake_source(obj)
     got = {f: out[(obj.name, "DQS")].copy() for f, out in bake.deform_frames([src], frames, ["DQS"])}
-    src.close()
+    bake.release(src)
     assert [m.show_viewport for m in obj.modifiers] == shown
     diag = harness.bbox_diagonal(harness.rest_positions(obj))
     for f in frames:
@@ -43,7 +43,7 @@ def test_pc2_loads_in_mesh_cache_modifier():
         for f, out in bake.deform_frames([src], frames, ["LBS"]):
             w.write(out[(obj.name, "LBS")])
             baked[f] = out[(obj.name, "LBS")].copy()
-    src.close()
+    bake.release(src)
     for m in list(obj.modifiers):
         obj.modifiers.remove(m)
     obj.parent = None
@@ -123,6 +123,18 @@ def test_main_job_script_runs_and_reports_agreement():
     assert os.path.commonpath([os.path.realpath(skinkit.__file__), addons]) == addons, \
         (skinkit.__file__, build)
     assert env["BLENDER_USER_SCRIPTS"] == build
+
+
+
+def test_the_bake_is_in_the_panel_and_in_file_export():
+    from skinkit.blender.features.bake import ui
+    panel = bpy.types.SKINKIT_PT_bake
+    assert panel.bl_parent_id == "SKINKIT_PT_skinning" and 'DEFAULT_CLOSED' in panel.bl_options
+    assert ui.menu_export in bpy.types.TOPBAR_MT_file_export._dyn_ui_initialize()
+    props = bpy.ops.skinkit.bake.get_rna_type().properties.keys()
+    for name in ("filepath", "frame_start", "frame_end", "format", "method", "subdivision_levels"):
+        assert name in props, name
+    assert hasattr(bpy.types, "SKINKIT_OT_play_point_cache")
 
 
 harness.run(globals())
