@@ -255,7 +255,10 @@ def update(obj, state, skin, inputs, positions, mode):
         else obj.data.attributes.get(HEAT_ATTRIBUTE)
     if attr is not None and len(attr.data) == len(state.colors):
         attr.data.foreach_set("color", state.colors.reshape(-1))
+        # Blender copies the mesh again for the viewport only when told to; the
+        # update this causes is SkinKit's own, not an edit to bind again from.
         updates.written_by_skinkit(obj.data)
+        obj.data.update_tag()
 
 
 def select_most_affected(obj, fraction):
