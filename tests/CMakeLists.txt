@@ -41,8 +41,10 @@ endforeach()
 
 # The same scripts on official Blender as a Python module (PyPI's bpy), one
 # virtual environment per version in build/bpy/VERSION (scripts/setup.sh
-# --with-bpy makes them). A version that could not be installed leaves
-# build/bpy/VERSION/SKIPPED: its one test reports the reason and is skipped.
+# --with-bpy makes them; the matrix is in scripts/setup-bpy.sh). A version
+# that could not be installed leaves build/bpy/VERSION/SKIPPED: its one test
+# reports the reason and is skipped, or fails where SKINKIT_REQUIRE_BLENDERS=1
+# at test time (.ci/run): every Blender test of that version would vanish.
 file(GLOB SKINKIT_BPY_DIRS LIST_DIRECTORIES true ${CMAKE_BINARY_DIR}/bpy/*)
 foreach(dir ${SKINKIT_BPY_DIRS})
   get_filename_component(version ${dir} NAME)
@@ -52,7 +54,8 @@ foreach(dir ${SKINKIT_BPY_DIRS})
     string(STRIP "${reason}" reason)
     message(STATUS "Blender ${version} (bpy) tests skipped: ${reason}")
     add_test(NAME blender${tag}_skipped
-      COMMAND sh -c "echo \"Blender ${version} skipped: $1\"; exit 77" sh "${reason}")
+      COMMAND sh -c "echo \"Blender ${version} skipped: $1\"; [ \"\$SKINKIT_REQUIRE_BLENDERS\" = 1 ] && exit 1; exit 77"
+              sh "${reason}")
     set_tests_properties(blender${tag}_skipped PROPERTIES LABELS "blender;blender-${version}"
       SKIP_RETURN_CODE 77)
   elseif(EXISTS ${dir}/bin/python)
