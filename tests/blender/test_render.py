@@ -133,4 +133,37 @@ def test_animation_render_sees_the_baked_positions():
         bpy.utils.unregister_class(PositionsEngine)
 
 
+def test_a_rig_hidden_from_renders_still_drives_the_rendered_mesh():
+    # Nothing of the final render's own depsgraph would evaluate a rig that is
+    # hidden from renders if SkinKit did not keep Blender's own relation to it.
+    harness.open_fixture("01_bend_tube")
+    obj = bpy.data.objects["Tube"]
+    reference = obj.copy()  # Blender's own Armature modifier, deforming, beside it
+    reference.data = obj.data.copy()
+    reference.name = "Reference"
+    bpy.context.scene.collection.objects.link(reference)
+    assert harness.bind(obj) == {'FINISHED'}
+    arm = bpy.data.objects["Armature"]
+    arm.hide_render = True
+    arm.hide_viewport = True
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 24
+    folder = setup_render()
+    bpy.utils.register_class(PositionsEngine)
+    try:
+        scene.render.engine = PositionsEngine.bl_idname
+        diag = harness.bbox_diagonal(harness.rest_positions(obj))
+        PositionsEngine.frames.clear()
+        scene.render.filepath = os.path.join(folder, "hidden_")
+        bpy.ops.render.render(animation=True)
+        worst = max(np.linalg.norm(PositionsEngine.frames[("Tube", f)]
+                                   - PositionsEngine.frames[("Reference", f)], axis=1).max()
+                    for f in range(1, 25)) / diag
+        moved = np.abs(PositionsEngine.frames[("Tube", 20)] - harness.rest_positions(obj)).max()
+        print("rig hidden from renders: largest difference %.2e of the diagonal" % worst)
+        assert moved > 0.3 and worst < 1e-5, (moved, worst)
+    finally:
+        bpy.utils.unregister_class(PositionsEngine)
+
+
 harness.run(globals())
