@@ -243,19 +243,28 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.out_normals = desc.out_normals;
   job.out_tangents = desc.out_tangents;
 
+  // Threads only from 16k vertices each (below that a thread costs more than
+  // it saves), in blocks claimed as threads come free: on a shared machine a
+  // late thread then costs one block, not half the frame. Blocks start at
+  // multiples of 64 vertices, so the kernels' 8-vertex steps fall on the
+  // same vertices for any thread count (identical results), and no two
+  // threads write one cache line of an output.
+  const int32_t threads = desc.threads > 0 ? desc.threads : default_thread_count();
+  const int64_t per_thread_share = num_vertices_ / (8 * static_cast<int64_t>(threads));
+  const int64_t block =
+      std::min<int64_t>(16384, std::max<int64_t>(2048, (per_thread_share + 63) / 64 * 64));
   if (desc.out_matrices) {
     job.out_matrices = desc.out_matrices;
     const SkinningJob* j = &job;
-    parallel_for(num_vertices_, 16384, desc.threads,
-                 [j](int64_t begin, int64_t end) { run_vertex_matrices(*j, begin, end); });
+    parallel_for_blocks(num_vertices_, block, 16384, threads,
+                        [j](int64_t begin, int64_t end) { run_vertex_matrices(*j, begin, end); });
     return;
   }
   struct Task {
     const SkinningJob* job;
     Isa isa;
   } task{&job, isa};
-  // Chunks of at least 16k vertices: below that a thread costs more than it saves.
-  parallel_for(num_vertices_, 16384, desc.threads, [&task](int64_t begin, int64_t end) {
+  parallel_for_blocks(num_vertices_, block, 16384, threads, [&task](int64_t begin, int64_t end) {
     run_skinning(*task.job, begin, end, task.isa);
   });
 }

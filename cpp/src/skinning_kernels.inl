@@ -299,6 +299,10 @@ SK_INLINE Soa3 unit8(const Soa3& a) {
   return {a.x * inv, a.y * inv, a.z * inv};
 }
 
+SK_INLINE Soa3 cross8(const Soa3& a, const Soa3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
 SK_INLINE Soa3 sub(const Soa3& a, const Soa3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 SK_INLINE Soa3 add(const Soa3& a, const Soa3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 
@@ -430,25 +434,40 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
   }
 }
 
-// The rigid kernels (DQS, COR), 8 vertices per step; the caller finishes the
-// last (end - begin) % 8 with run_range. Returns where it stopped.
+// The rigid kernels (DQS, COR, BLEND), 8 vertices per step; the caller
+// finishes the last (end - begin) % 8 with run_range. Returns where it
+// stopped. BLEND mixes the LBS and DQS images of the position (the same as
+// applying the mixed map), and builds the mixed linear map only for normals
+// and tangents.
 template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
 int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
+  constexpr bool kBlend = kKernel == Kernel::kBlendRigid;
+  constexpr bool kLinear = kBlend && (kNormals || kTangents);
   const int32_t k = job.influences_per_vertex;
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
     v8 q[8];
-    float mc[3][8];  // COR: the LBS image of each vertex's center
+    // COR: the LBS image of each vertex's center; BLEND: of its position.
+    float mc[3][8];
+    float lin[kLinear ? 9 : 1][8];  // BLEND: the LBS linear part, by columns
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
       const int32_t* bones = job.bones + vi * k;
       const float* weights = job.weights + vi * k;
       q[i] = blend_dq(job, bones, weights, k);
-      if constexpr (kKernel == Kernel::kCORRigid) {
-        const v4 c = point(blend(job.lbs_palette, bones, weights, k), job.centers + 3 * vi);
+      if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
+        const Mat a = blend(job.lbs_palette, bones, weights, k);
+        const v4 c = point(a, (kBlend ? job.rest_positions : job.centers) + 3 * vi);
         mc[0][i] = c[0];
         mc[1][i] = c[1];
         mc[2][i] = c[2];
+        if constexpr (kLinear) {
+          for (int r = 0; r < 3; ++r) {
+            lin[r][i] = a.c0[r];
+            lin[3 + r][i] = a.c1[r];
+            lin[6 + r][i] = a.c2[r];
+          }
+        }
       }
     }
     transpose8(q);  // q[c] = component c of the 8 blends
@@ -457,8 +476,13 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
     const v8 s = 1.0f / (w * w + u.x * u.x + u.y * u.y + u.z * u.z);
     const size_t i3 = 3 * static_cast<size_t>(v);
     const Soa3 p = load_soa(job.rest_positions + i3);
-    Soa3 out;
-    if constexpr (kKernel == Kernel::kDQSRigid) {
+    Soa3 out, moved;
+    if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
+      __builtin_memcpy(&moved.x, mc[0], sizeof(v8));
+      __builtin_memcpy(&moved.y, mc[1], sizeof(v8));
+      __builtin_memcpy(&moved.z, mc[2], sizeof(v8));
+    }
+    if constexpr (kKernel == Kernel::kDQSRigid || kBlend) {
       // Translation 2 s (w du - dw u + u x du).
       const v8 dw = q[4];
       const Soa3 du{q[5], q[6], q[7]};
@@ -468,25 +492,59 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
       out = add(rotate8(w, u, s, p), t);
     } else {
       const Soa3 c = load_soa(job.centers + i3);
-      Soa3 moved;
-      __builtin_memcpy(&moved.x, mc[0], sizeof(v8));
-      __builtin_memcpy(&moved.y, mc[1], sizeof(v8));
-      __builtin_memcpy(&moved.z, mc[2], sizeof(v8));
       out = add(rotate8(w, u, s, sub(p, c)), moved);
+    }
+    v8 f{};
+    if constexpr (kBlend) {
+      __builtin_memcpy(&f, job.blend_factors + v, sizeof f);
+      out = {moved.x + (out.x - moved.x) * f, moved.y + (out.y - moved.y) * f,
+             moved.z + (out.z - moved.z) * f};
     }
     if (kOffsets) out = sub(out, p);
     store_soa(job.out_positions + i3, out);
-    if (kNormals)
-      store_soa(job.out_normals + i3, unit8(rotate8(w, u, s, load_soa(job.rest_normals + i3))));
-    if (kTangents)
-      store_soa(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
+    if constexpr (kLinear) {
+      // Columns of the mixed linear map A + f (R - A), R the rotation of q.
+      const v8 ww = w * w, xx = u.x * u.x, yy = u.y * u.y, zz = u.z * u.z;
+      const v8 xy = u.x * u.y, xz = u.x * u.z, yz = u.y * u.z;
+      const v8 wx = w * u.x, wy = w * u.y, wz = w * u.z;
+      const v8 r[9] = {(ww + xx - yy - zz) * s, 2.0f * (xy + wz) * s, 2.0f * (xz - wy) * s,
+                       2.0f * (xy - wz) * s,   (ww - xx + yy - zz) * s, 2.0f * (yz + wx) * s,
+                       2.0f * (xz + wy) * s,   2.0f * (yz - wx) * s,   (ww - xx - yy + zz) * s};
+      v8 m[9];
+      for (int j = 0; j < 9; ++j) {
+        v8 a;
+        __builtin_memcpy(&a, lin[j], sizeof a);
+        m[j] = a + (r[j] - a) * f;
+      }
+      const Soa3 c0{m[0], m[1], m[2]}, c1{m[3], m[4], m[5]}, c2{m[6], m[7], m[8]};
+      if (kNormals) {
+        // cof(M) n: columns c1 x c2, c2 x c0, c0 x c1.
+        const Soa3 n = load_soa(job.rest_normals + i3);
+        const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
+        store_soa(job.out_normals + i3,
+                  unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
+                         k0.z * n.x + k1.z * n.y + k2.z * n.z}));
+      }
+      if (kTangents) {
+        const Soa3 t = load_soa(job.rest_tangents + i3);
+        store_soa(job.out_tangents + i3,
+                  unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
+                         c0.z * t.x + c1.z * t.y + c2.z * t.z}));
+      }
+    } else {
+      if (kNormals)
+        store_soa(job.out_normals + i3, unit8(rotate8(w, u, s, load_soa(job.rest_normals + i3))));
+      if (kTangents)
+        store_soa(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
+    }
   }
   return v;
 }
 
 template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
 void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
-  if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid)
+  if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid ||
+                kKernel == Kernel::kBlendRigid)
     begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
   run_range<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
 }

@@ -30,4 +30,15 @@ int32_t default_thread_count();
 void parallel_for(int64_t n, int64_t min_chunk, int32_t threads,
                   const std::function<void(int64_t, int64_t)>& fn);
 
+// Runs fn over the fixed blocks [i * block, min(n, (i + 1) * block)) of
+// [0, n), each exactly once, on at most `threads` threads (<= 0: the
+// default), and on the calling thread alone when n < 2 * min_per_thread.
+// Threads claim the next block as they finish one (the caller takes part),
+// so a thread that starts late or is preempted delays the call by a block at
+// most, not by a whole share. Which thread runs a block varies from call to
+// call, the blocks themselves do not: a fn whose results depend only on the
+// range is deterministic. Exceptions and reentrancy as for parallel_for.
+void parallel_for_blocks(int64_t n, int64_t block, int64_t min_per_thread, int32_t threads,
+                         const std::function<void(int64_t, int64_t)>& fn);
+
 }  // namespace skinkit
