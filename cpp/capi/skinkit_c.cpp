@@ -110,6 +110,7 @@ int32_t skinkit_skin_create(int32_t num_vertices, const float* rest_positions,
     desc.influences.weights = influence_weights;
     desc.max_influences = max_influences;
     desc.smooth_pruning = (flags & SKINKIT_BIND_SMOOTH_PRUNING) != 0;
+    desc.threads = g_threads.load();
     *out_skin = new skinkit_skin(desc);
   });
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include <glm/matrix.hpp>
@@ -15,10 +16,22 @@ namespace skinkit {
 namespace {
 
 void require_finite(const float* data, size_t count, const char* name) {
-  for (size_t i = 0; i < count; ++i)
-    if (!std::isfinite(data[i]))
-      throw InvalidArgument(std::string(name) + ": vertex " + std::to_string(i / 3) +
-                            " is not finite");
+  // A branch-free test of the exponent bits, 1024 values at a time (it
+  // vectorizes); the exact place is looked for only once one is found.
+  for (size_t b = 0; b < count; b += 1024) {
+    const size_t e = std::min(count, b + 1024);
+    uint32_t bad = 0;
+    for (size_t i = b; i < e; ++i) {
+      uint32_t u;
+      std::memcpy(&u, data + i, sizeof u);
+      bad |= static_cast<uint32_t>((u & 0x7f800000u) == 0x7f800000u);
+    }
+    if (!bad) continue;
+    for (size_t i = b; i < e; ++i)
+      if (!std::isfinite(data[i]))
+        throw InvalidArgument(std::string(name) + ": vertex " + std::to_string(i / 3) +
+                              " is not finite");
+  }
 }
 
 ColumnAffine to_affine(const glm::dmat4& m) {
@@ -106,7 +119,7 @@ BoundSkin::BoundSkin(const BindDesc& desc) {
     inverse_bind_[i] = glm::inverse(m);
   }
   influences_ = pack_influences(desc.influences, num_bones_, desc.max_influences,
-                                /*rest_slot=*/num_bones_, desc.smooth_pruning);
+                                /*rest_slot=*/num_bones_, desc.smooth_pruning, desc.threads);
   lbs_palette_.resize(num_bones_ + 1);
   dq_palette_.resize(num_bones_ + 1);
   scale_palette_.resize(num_bones_ + 1);

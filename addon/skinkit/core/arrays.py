@@ -61,7 +61,10 @@ def as_float64(array, name, shape=None):
 
 def as_int32(array, name, shape=None):
     a = _checked(array, name, shape, "iu")
-    if a.size and (a.min() < np.iinfo(np.int32).min or a.max() > np.iinfo(np.int32).max):
+    # int32 values fit by definition: no pass over them (the native side
+    # checks their range against what they index).
+    if a.dtype != np.int32 and a.size and (a.min() < np.iinfo(np.int32).min
+                                           or a.max() > np.iinfo(np.int32).max):
         raise ValueError("%s: values do not fit in int32" % name)
     return _packed(a, np.int32)
 

@@ -24,6 +24,15 @@ def method_code(method):
         raise ValueError("method: expected one of %s, got %r" % (sorted(METHODS), method)) from None
 
 
+class _DenseOffsets:
+    """CSR offsets 0, K, 2K, ... that from_dense made (no need to check them)."""
+
+    __slots__ = ("array",)
+
+    def __init__(self, array):
+        self.array = array
+
+
 class Skin:
     """A bound skin. Create with Skin(...) or Skin.from_dense(...); release
     with close() or a with-block (also released when garbage collected).
@@ -44,10 +53,13 @@ class Skin:
         v = positions.shape[0]
         normals = None if rest_normals is None else as_float32(rest_normals, "rest_normals", (v, 3))
         bind = as_matrices(bind_matrices, "bind_matrices")
-        offsets = as_int32(influence_offsets, "influence_offsets", (v + 1,))
+        if isinstance(influence_offsets, _DenseOffsets):
+            offsets = influence_offsets.array  # from_dense: 0, K, 2K, ... by construction
+        else:
+            offsets = as_int32(influence_offsets, "influence_offsets", (v + 1,))
+            if v and (offsets[0] != 0 or np.any(np.diff(offsets) < 0)):
+                raise ValueError("influence_offsets: must start at 0 and never decrease")
         nnz = int(offsets[-1]) if v else 0
-        if v and (offsets[0] != 0 or np.any(np.diff(offsets) < 0)):
-            raise ValueError("influence_offsets: must start at 0 and never decrease")
         bones = as_int32(influence_bones, "bone_indices", (None,))
         weights = as_float32(influence_weights, "bone_weights", (bones.shape[0],))
         if bones.shape[0] < nnz:
@@ -80,7 +92,9 @@ class Skin:
         indices = as_int32(bone_indices, "bone_indices", (v, None))
         weights = as_float32(bone_weights, "bone_weights", (v, indices.shape[1]))
         k = indices.shape[1]
-        offsets = np.arange(v + 1, dtype=np.int32) * k
+        if (v + 1) * k > np.iinfo(np.int32).max:
+            raise ValueError("bone_indices: more than 2**31 influences")
+        offsets = _DenseOffsets(np.arange(0, (v + 1) * k, k, dtype=np.int32))
         return cls(positions, bind_matrices, offsets, indices.reshape(-1), weights.reshape(-1),
                    rest_normals=rest_normals, max_influences=max_influences,
                    smooth_pruning=smooth_pruning)

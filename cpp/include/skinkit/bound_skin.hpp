@@ -25,6 +25,7 @@ struct BindDesc {
   SparseInfluences influences;            // bone indices in [0, #B)
   int32_t max_influences = 0;             // <= 0: keep all
   bool smooth_pruning = false;            // see pack_influences
+  int32_t threads = 0;                    // for packing; <= 0: default_thread_count()
 };
 
 // How DQS treats bone scale (see skinning.hpp): kTwoPhase is Kavan's linear
