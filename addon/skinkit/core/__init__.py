@@ -10,15 +10,18 @@ float32 or float64 in; float32 out. Wrong shapes, dtypes or values raise
 ValueError naming the argument.
 """
 
+import threading
+
 import numpy as np
 
 from .. import native
-from .arrays import as_int32, as_matrices
+from .arrays import as_float32, as_int32, as_matrices
 from .skin import DQS_SCALE_MODES, METHODS, Skin
 from .auto_weights import auto_weights
 from .ik import aim, two_bone_ik
 
-__all__ = ["Skin", "METHODS", "DQS_SCALE_MODES", "deform", "lbs", "dqs", "blend", "cor",
+__all__ = ["Skin", "METHODS", "DQS_SCALE_MODES", "deform", "clear_cache", "lbs", "dqs", "blend",
+           "cor",
            "cor_centers", "auto_weights", "two_bone_ik", "aim", "local_to_model", "skinning_matrices", "configure",
            "runtime_info"]
 
@@ -40,6 +43,16 @@ def deform(method, rest_positions, skinning_matrices, bone_indices, bone_weights
     None means identity frames. dqs_scale: 'two_phase' or 'pivot'.
     max_influences / smooth_pruning: see Skin.
     Returns (V,3) float32 positions, or a tuple with normals and/or tangents.
+
+    The bind is cached: a call whose rest positions, normals, bone indices,
+    weights, bone count, bind matrices and pruning options hold the same
+    values (compared bit for bit, whatever the array objects) as the
+    previous call's reuses that call's bound skin, and so do its blend
+    factors, centers, or the centers computed from the same triangles and
+    sigma. The comparison reads the inputs once (about the cost of copying
+    them); the cache keeps one bind and a copy of its inputs until the next
+    call that differs or clear_cache(). For many frames of one mesh, a Skin
+    is still the cheaper way (no comparison at all).
     """
     matrices = as_matrices(skinning_matrices, "skinning_matrices")
     if bind_matrices is None:
@@ -48,22 +61,122 @@ def deform(method, rest_positions, skinning_matrices, bone_indices, bone_weights
     else:
         bind = as_matrices(bind_matrices, "bind_matrices", matrices.shape[0])
         pose = matrices @ bind
-    with Skin.from_dense(rest_positions, bind, bone_indices, bone_weights,
-                         rest_normals=rest_normals, max_influences=max_influences,
-                         smooth_pruning=smooth_pruning) as skin:
-        if method == "BLEND":
-            if blend_factors is None:
-                raise ValueError("blend_factors: method BLEND needs per-vertex factors")
-            skin.set_blend_factors(blend_factors)
-        if method == "COR":
-            if centers is not None:
-                skin.set_centers(centers)
-            elif triangles is not None:
-                skin.compute_centers(triangles)
-            else:
-                raise ValueError("triangles: method COR needs triangles (or centers)")
-        return skin.deform(method, pose, normals=rest_normals is not None,
-                           rest_tangents=rest_tangents, dqs_scale=dqs_scale)
+    if method == "BLEND" and blend_factors is None:
+        raise ValueError("blend_factors: method BLEND needs per-vertex factors")
+    if method == "COR" and centers is None and triangles is None:
+        raise ValueError("triangles: method COR needs triangles (or centers)")
+    positions = as_float32(rest_positions, "rest_positions", (None, 3))
+    v = positions.shape[0]
+    indices = as_int32(bone_indices, "bone_indices", (v, None))
+    weights = as_float32(bone_weights, "bone_weights", (v, indices.shape[1]))
+    normals = None if rest_normals is None else as_float32(rest_normals, "rest_normals", (v, 3))
+    inputs = (positions, normals, indices, weights, np.ascontiguousarray(bind, np.float64))
+    options = (int(max_influences), bool(smooth_pruning))
+    if not _cache_lock.acquire(blocking=False):
+        # Another thread is using the cached skin: bind afresh.
+        with _bind(inputs, options) as skin:
+            return _deform_once(skin, None, method, pose, normals, rest_tangents, blend_factors,
+                                triangles, centers, dqs_scale)
+    try:
+        global _cache
+        if _cache is None or _cache.options != options or not all(
+                _equal_bits(a, b) for a, b in zip(inputs, _cache.inputs)):
+            clear_cache()
+            originals = (rest_positions, rest_normals, bone_indices, bone_weights,
+                         bind_matrices)
+            _cache = _CachedBind(_bind(inputs, options), tuple(
+                _owned(a, o) for a, o in zip(inputs, originals)), options)
+        return _deform_once(_cache.skin, _cache, method, pose, normals, rest_tangents,
+                            blend_factors, triangles, centers, dqs_scale)
+    finally:
+        _cache_lock.release()
+
+
+def clear_cache():
+    """Releases the bind the one-shot functions keep (see deform())."""
+    global _cache
+    if _cache is not None:
+        _cache.skin.close()
+        _cache = None
+
+
+class _CachedBind:
+    def __init__(self, skin, inputs, options):
+        self.skin = skin
+        self.inputs = inputs  # the packed inputs, owned copies
+        self.options = options
+        self.factors = None  # the blend factors last set
+        self.centers = None  # ("centers", array) or ("triangles", array, sigma)
+
+
+_cache = None
+_cache_lock = threading.Lock()
+
+
+def _bind(inputs, options):
+    positions, normals, indices, weights, bind = inputs
+    return Skin.from_dense(positions, bind, indices, weights, rest_normals=normals,
+                           max_influences=options[0], smooth_pruning=options[1])
+
+
+def _owned(packed, original):
+    """packed itself where packing made it a new array, else a copy."""
+    if packed is None:
+        return None
+    if isinstance(original, np.ndarray) and np.may_share_memory(packed, original):
+        return packed.copy()
+    return packed
+
+
+_CHUNK = 1 << 18
+
+
+def _equal_bits(a, b):
+    """Same shape, dtype and bits (-0 differs from 0; no NaN is equal to
+    itself here either way: the inputs are finite). In chunks: no temporary
+    the size of the arrays."""
+    if a is None or b is None:
+        return a is b
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    x = a.reshape(-1).view(np.uint8 if a.itemsize == 1 else "u%d" % a.itemsize)
+    y = b.reshape(-1).view(x.dtype)
+    scratch = np.empty(min(_CHUNK, x.size), dtype=bool)
+    for i in range(0, x.size, _CHUNK):
+        n = min(_CHUNK, x.size - i)
+        np.equal(x[i:i + n], y[i:i + n], out=scratch[:n])
+        if not scratch[:n].all():
+            return False
+    return True
+
+
+def _deform_once(skin, cache, method, pose, normals, rest_tangents, blend_factors, triangles,
+                 centers, dqs_scale):
+    if method == "BLEND":
+        f = as_float32(blend_factors, "blend_factors", (skin.num_vertices,))
+        if cache is None or not _equal_bits(f, cache.factors):
+            skin.set_blend_factors(f)
+            if cache is not None:
+                cache.factors = _owned(f, blend_factors)
+    if method == "COR":
+        if centers is not None:
+            c = as_float32(centers, "centers", (skin.num_vertices, 3))
+            if (cache is None or cache.centers is None or cache.centers[0] != "centers"
+                    or not _equal_bits(c, cache.centers[1])):
+                skin.set_centers(c)
+                if cache is not None:
+                    cache.centers = ("centers", _owned(c, centers))
+        else:
+            t = as_int32(triangles, "triangles", (None, 3))
+            if (cache is None or cache.centers is None or cache.centers[0] != "triangles"
+                    or cache.centers[2] != 0.1 or not _equal_bits(t, cache.centers[1])):
+                if cache is not None:
+                    cache.centers = None  # if computing fails, nothing stale stays
+                skin.compute_centers(t)
+                if cache is not None:
+                    cache.centers = ("triangles", _owned(t, triangles), 0.1)
+    return skin.deform(method, pose, normals=normals is not None, rest_tangents=rest_tangents,
+                       dqs_scale=dqs_scale)
 
 
 def lbs(rest_positions, skinning_matrices, bone_indices, bone_weights, rest_normals=None,

@@ -94,7 +94,7 @@ class Skin:
         k = indices.shape[1]
         if (v + 1) * k > np.iinfo(np.int32).max:
             raise ValueError("bone_indices: more than 2**31 influences")
-        offsets = _DenseOffsets(np.arange(0, (v + 1) * k, k, dtype=np.int32))
+        offsets = _DenseOffsets(np.arange(v + 1, dtype=np.int32) * np.int32(k))
         return cls(positions, bind_matrices, offsets, indices.reshape(-1), weights.reshape(-1),
                    rest_normals=rest_normals, max_influences=max_influences,
                    smooth_pruning=smooth_pruning)
