@@ -1,13 +1,17 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Per-frame cost of BoundSkin::deform: #V vertices, 4 influences, 64 bones,
-// for every method, 1 and 2 threads, the best instruction set and the scalar
-// baseline; and, in the same run, the memory floor: the bytes one frame
-// must touch divided by the bandwidth of a plain parallel copy on the same
-// threads.
+// Per-frame cost of BoundSkin::deform: #V vertices, 4 random influences, 64
+// bones, for every method and kernel variant (rigid, scaled, pivot; with and
+// without normals), 1 and 2 threads, every instruction set the CPU has; and,
+// interleaved in the same run, the memory floor: the bytes of the user's
+// arrays divided by the bandwidth of a one-thread copy.
 //
 // Run: build/benchmarks/skinkit_bench --benchmark_counters_tabular=true
-// Counters: floor_ms (the memory floor), x_floor (time / floor; 1 is the
-// bandwidth limit), Mvert/s.
+// Counters (best of the 11 iterations each): best_ms, floor_ms (the user's
+// arrays' bytes at the bandwidth of a one-thread 256 MB copy timed in the
+// same iterations), x_floor (best_ms / floor_ms), x_own (the same with the
+// method's own per-vertex data counted too), copy_GBs. The context lines
+// print the instruction sets. Python's benchmarks/deform_floor.py reports
+// the same ratios through the API users call.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -64,43 +68,39 @@ Scene make_scene(int32_t nv) {
   return s;
 }
 
-// Bytes one frame reads and writes per vertex: rest position, K bone ids and
-// weights, the output; normals in and out; COR's center, BLEND's factor.
-double bytes_per_vertex(skinkit::Method m, bool normals) {
-  double b = 12 + 12 + kInfluences * (4 + 4);
+// Bytes of the arrays a user hands over and gets back per vertex: rest
+// position, K bone ids (int32) and weights, the output. The floor of every
+// method (what the Python benchmark reports too); "own" adds the method's
+// per-vertex data: normals in and out, COR's center, BLEND's factor.
+double user_bytes_per_vertex() { return 12 + 12 + kInfluences * (4 + 4); }
+
+double own_bytes_per_vertex(skinkit::Method m, bool normals) {
+  double b = user_bytes_per_vertex();
   if (normals) b += 24;
   if (m == skinkit::Method::kCOR) b += 12;
   if (m == skinkit::Method::kBlend) b += 4;
   return b;
 }
 
-// Bandwidth (bytes read + written per second) of a plain copy of 256 MB on
-// `threads` threads, best of 5; measured once per thread count.
-double copy_bandwidth_on(int32_t threads) {
-  static double cached[3] = {0, 0, 0};
-  double& bw = cached[std::min(threads, 2)];
-  if (bw > 0) return bw;
-  const size_t n = size_t(256) << 20;
-  std::vector<char> src(n, 1), dst(n, 0);
-  double best = 1e30;
-  for (int rep = 0; rep < 5; ++rep) {
+// One-thread copy of 256 MB: its bandwidth (bytes read + written per second)
+// prices the floor. Timed once per benchmark iteration, interleaved with the
+// deforms, so that both see the same machine (other processes, clocks).
+struct CopyFloor {
+  std::vector<char> src = std::vector<char>(size_t(256) << 20, 1);
+  std::vector<char> dst = std::vector<char>(size_t(256) << 20, 0);
+  double time_once() {
     const auto t0 = std::chrono::steady_clock::now();
-    skinkit::parallel_for(int64_t(n), 1 << 20, threads, [&](int64_t b, int64_t e) {
-      std::memcpy(dst.data() + b, src.data() + b, size_t(e - b));
-    });
+    std::memcpy(dst.data(), src.data(), src.size());
     benchmark::DoNotOptimize(dst.data());
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    benchmark::ClobberMemory();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
-  bw = 2.0 * double(n) / best;
-  return bw;
-}
+  double bandwidth(double seconds) const { return 2.0 * double(src.size()) / seconds; }
+};
 
-// The best copy bandwidth on up to `threads` threads (on a shared VM two
-// threads can copy slower than one): the floor is what memory can deliver.
-double copy_bandwidth(int32_t threads) {
-  double best = copy_bandwidth_on(1);
-  for (int32_t t = 2; t <= threads; ++t) best = std::max(best, copy_bandwidth_on(t));
-  return best;
+CopyFloor& copy_floor() {
+  static CopyFloor f;
+  return f;
 }
 
 const char* method_name(skinkit::Method m) {
@@ -113,19 +113,39 @@ const char* method_name(skinkit::Method m) {
   return "?";
 }
 
-// Args: vertices, method, normals, threads, isa (-1 best, 0 scalar).
+// Variants of the pose: 0 rigid bones, 1 scaled bones (the "Scaled"
+// kernels), 2 scaled bones with pivot-mode DQS/BLEND.
+const char* variant_name(int v) { return v == 0 ? "" : v == 1 ? " scaled" : " pivot"; }
+
+// Args: vertices, method, normals, threads, isa (-1 best, 0 scalar, 1 avx2, 2
+// avx512), variant. Manual time: each iteration times one frame and, right
+// before it, the copy floor; the counters are best-of-iterations ratios.
 void BM_Deform(benchmark::State& state) {
   const int32_t nv = int32_t(state.range(0));
   const auto method = static_cast<skinkit::Method>(state.range(1));
   const bool normals = state.range(2) != 0;
   const int32_t threads = int32_t(state.range(3));
   const int32_t isa = int32_t(state.range(4));
+  const int variant = int(state.range(5));
+  if (isa >= 0 && !skinkit::isa_supported(static_cast<skinkit::Isa>(isa))) {
+    state.SkipWithError("instruction set not supported by this CPU");
+    for (auto _ : state) {
+    }
+    return;
+  }
   static int32_t scene_size = -1;
   static Scene s;
   if (scene_size != nv) {
     s = make_scene(nv);
     scene_size = nv;
   }
+  std::vector<double> pose = s.pose;
+  if (variant > 0)
+    for (int32_t b = 0; b < kBones; ++b) {
+      glm::dmat4 m = skinkit::load_row_major(&pose[16 * b]);
+      m = m * glm::scale(glm::dmat4(1.0), glm::dvec3(1.0, 1.0 + 0.01 * b, 1.0));
+      skinkit::store_row_major(m, &pose[16 * b]);
+    }
   skinkit::BindDesc bind;
   bind.num_vertices = nv;
   bind.rest_positions = s.positions.data();
@@ -139,40 +159,69 @@ void BM_Deform(benchmark::State& state) {
   std::vector<float> out(3 * size_t(nv)), out_n(3 * size_t(nv));
   skinkit::DeformDesc d;
   d.method = method;
+  d.dqs_scale = variant == 2 ? skinkit::DqsScale::kPivot : skinkit::DqsScale::kTwoPhase;
   d.num_bones = kBones;
-  d.pose_matrices = s.pose.data();
+  d.pose_matrices = pose.data();
   d.out_positions = out.data();
   d.out_normals = normals ? out_n.data() : nullptr;
   d.threads = threads;
   d.isa = isa;
   const skinkit::Isa used = isa < 0 ? skinkit::best_isa() : static_cast<skinkit::Isa>(isa);
+  skin.deform(d);  // warm: pages, the pool's threads
+  CopyFloor& floor = copy_floor();
+  double best_frame = 1e30, best_copy = 1e30;
   for (auto _ : state) {
+    best_copy = std::min(best_copy, floor.time_once());
+    const auto t0 = std::chrono::steady_clock::now();
     skin.deform(d);
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    best_frame = std::min(best_frame, t);
+    state.SetIterationTime(t);
   }
-  const double floor_s = bytes_per_vertex(method, normals) * nv / copy_bandwidth(threads);
+  const double bw = floor.bandwidth(best_copy);
+  const double floor_s = user_bytes_per_vertex() * nv / bw;
+  state.counters["best_ms"] = best_frame * 1e3;
   state.counters["floor_ms"] = floor_s * 1e3;
-  state.counters["x_floor"] = benchmark::Counter(
-      double(state.iterations()) * floor_s, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["Mvert/s"] =
-      benchmark::Counter(double(nv) * state.iterations() / 1e6, benchmark::Counter::kIsRate);
-  state.SetLabel(std::string(method_name(method)) + (normals ? "+normals" : "") + " " +
-                 skinkit::isa_name(used) + " " + std::to_string(threads) + "T");
+  state.counters["x_floor"] = best_frame / floor_s;
+  state.counters["x_own"] = best_frame / (own_bytes_per_vertex(method, normals) * nv / bw);
+  state.counters["copy_GBs"] = bw / 1e9;
+  state.SetLabel(std::string(method_name(method)) + variant_name(variant) +
+                 (normals ? "+normals" : "") + " " + skinkit::isa_name(used) + " " +
+                 std::to_string(threads) + "T");
 }
 
 void Arguments(benchmark::internal::Benchmark* b) {
-  for (int64_t v : {50000, 1000000})
+  const int64_t isas[] = {-1, 0, 2};  // best (AVX2 here), scalar, AVX-512 where the CPU has it
+  for (int64_t t : {1, 2})
     for (int64_t m = 0; m < skinkit::kNumMethods; ++m)
-      for (int64_t t : {1, 2}) b->Args({v, m, 0, t, -1});
+      for (int64_t n : {0, 1}) b->Args({1000000, m, n, t, -1, 0});
+  for (int64_t m = 1; m < skinkit::kNumMethods; ++m)
+    for (int64_t variant : {1, 2})
+      if (variant == 1 || m != 3) b->Args({1000000, m, 0, 2, -1, variant});
   for (int64_t m = 0; m < skinkit::kNumMethods; ++m) {
-    b->Args({1000000, m, 1, 2, -1});  // with normals
-    b->Args({1000000, m, 0, 1, 0});   // the scalar baseline
+    for (int64_t isa : isas)
+      if (isa != -1) b->Args({1000000, m, 0, 1, isa, 0});
+    b->Args({50000, m, 0, 2, -1, 0});
   }
 }
 
-BENCHMARK(BM_Deform)->Apply(Arguments)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Deform)->Apply(Arguments)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(11);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  // The machine, in the output's context: CPU instruction sets and the one
+  // the kernels use.
+  benchmark::AddCustomContext("isa_best", skinkit::isa_name(skinkit::best_isa()));
+  benchmark::AddCustomContext("cpu_avx2", skinkit::isa_supported(skinkit::Isa::kAvx2) ? "yes" : "no");
+  benchmark::AddCustomContext("cpu_avx512",
+                              skinkit::isa_supported(skinkit::Isa::kAvx512) ? "yes" : "no");
+  benchmark::AddCustomContext("threads_default", std::to_string(skinkit::default_thread_count()));
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

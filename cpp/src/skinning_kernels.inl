@@ -292,10 +292,26 @@ SK_INLINE Soa3 rotate8(v8 w, const Soa3& u, v8 s, const Soa3& a) {
           a.z + s * (w * tz + (u.x * ty - u.y * tx))};
 }
 
+// Lane-wise square root (correctly rounded, as sqrtss: the same bits as the
+// scalar path's).
+SK_INLINE v8 sqrt8(v8 x) {
+#if defined(__AVX__)
+  return __builtin_ia32_sqrtps256(x);
+#elif !defined(__SSE__)
+  for (int i = 0; i < 8; ++i) x[i] = __builtin_sqrtf(x[i]);
+  return x;
+#else
+  const v4 lo = __builtin_ia32_sqrtps(__builtin_shufflevector(x, x, 0, 1, 2, 3));
+  const v4 hi = __builtin_ia32_sqrtps(__builtin_shufflevector(x, x, 4, 5, 6, 7));
+  return __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7);
+#endif
+}
+
+// As store_unit, one vertex per lane: a degenerate vector stays zero.
 SK_INLINE Soa3 unit8(const Soa3& a) {
   const v8 len2 = a.x * a.x + a.y * a.y + a.z * a.z;
-  v8 inv;
-  for (int i = 0; i < 8; ++i) inv[i] = len2[i] > 0.0f ? 1.0f / __builtin_sqrtf(len2[i]) : 0.0f;
+  const v8i nonzero = len2 > 0.0f;
+  const v8 inv = (v8)((v8i)(1.0f / sqrt8(len2)) & nonzero);
   return {a.x * inv, a.y * inv, a.z * inv};
 }
 
@@ -541,11 +557,58 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
   return v;
 }
 
+// LBS with normals or tangents, 8 vertices per step: the blends per vertex
+// (contiguous palette rows), then the 8 maps transposed so that positions,
+// cofactor normals, tangents and their normalization run one vertex per
+// lane (the same operations, in the same order, as run_range's).
+template <bool kNormals, bool kTangents, bool kOffsets>
+int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
+  const int32_t k = job.influences_per_vertex;
+  int64_t v = begin;
+  for (; v + 8 <= end; v += 8) {
+    v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
+    for (int i = 0; i < 8; ++i) {
+      const size_t vi = static_cast<size_t>(v + i);
+      const Mat m = blend(job.lbs_palette, job.bones + vi * k, job.weights + vi * k, k);
+      __builtin_memcpy(&lo[i], &m.c0, sizeof(v4));
+      __builtin_memcpy(reinterpret_cast<char*>(&lo[i]) + sizeof(v4), &m.c1, sizeof(v4));
+      __builtin_memcpy(&hi[i], &m.c2, sizeof(v4));
+      __builtin_memcpy(reinterpret_cast<char*>(&hi[i]) + sizeof(v4), &m.c3, sizeof(v4));
+    }
+    transpose8(lo);  // lo[0..2]: column 0, lo[4..6]: column 1
+    transpose8(hi);  // hi[0..2]: column 2, hi[4..6]: translation
+    const Soa3 c0{lo[0], lo[1], lo[2]}, c1{lo[4], lo[5], lo[6]};
+    const Soa3 c2{hi[0], hi[1], hi[2]}, c3{hi[4], hi[5], hi[6]};
+    const size_t i3 = 3 * static_cast<size_t>(v);
+    const Soa3 p = load_soa(job.rest_positions + i3);
+    Soa3 out{c0.x * p.x + c1.x * p.y + c2.x * p.z + c3.x, c0.y * p.x + c1.y * p.y + c2.y * p.z + c3.y,
+             c0.z * p.x + c1.z * p.y + c2.z * p.z + c3.z};
+    if (kOffsets) out = sub(out, p);
+    store_soa(job.out_positions + i3, out);
+    if (kNormals) {
+      const Soa3 n = load_soa(job.rest_normals + i3);
+      const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
+      store_soa(job.out_normals + i3,
+                unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
+                       k0.z * n.x + k1.z * n.y + k2.z * n.z}));
+    }
+    if (kTangents) {
+      const Soa3 t = load_soa(job.rest_tangents + i3);
+      store_soa(job.out_tangents + i3,
+                unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
+                       c0.z * t.x + c1.z * t.y + c2.z * t.z}));
+    }
+  }
+  return v;
+}
+
 template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
 void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
   if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid ||
                 kKernel == Kernel::kBlendRigid)
     begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
+  if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
+    begin = run_lbs8<kNormals, kTangents, kOffsets>(job, begin, end);
   run_range<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
 }
 
