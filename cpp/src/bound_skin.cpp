@@ -120,6 +120,24 @@ BoundSkin::BoundSkin(const BindDesc& desc) {
   }
   influences_ = pack_influences(desc.influences, num_bones_, desc.max_influences,
                                 /*rest_slot=*/num_bones_, desc.smooth_pruning, desc.threads);
+  const size_t slots = influences_.bones.size();
+  const int32_t* wide = influences_.bones.data();
+  if (num_bones_ + 1 <= 256) {
+    bones_u8_.resize(slots);
+    uint8_t* narrow = bones_u8_.data();
+    parallel_for_blocks(static_cast<int64_t>(slots), 1 << 18, 1 << 18, desc.threads,
+                        [=](int64_t b, int64_t e) {
+                          for (int64_t i = b; i < e; ++i) narrow[i] = static_cast<uint8_t>(wide[i]);
+                        });
+  } else if (num_bones_ + 1 <= 65536) {
+    bones_u16_.resize(slots);
+    uint16_t* narrow = bones_u16_.data();
+    parallel_for_blocks(static_cast<int64_t>(slots), 1 << 18, 1 << 18, desc.threads,
+                        [=](int64_t b, int64_t e) {
+                          for (int64_t i = b; i < e; ++i)
+                            narrow[i] = static_cast<uint16_t>(wide[i]);
+                        });
+  }
   lbs_palette_.resize(num_bones_ + 1);
   dq_palette_.resize(num_bones_ + 1);
   scale_palette_.resize(num_bones_ + 1);
@@ -238,6 +256,8 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.rest_normals = rest_normals_.empty() ? nullptr : rest_normals_.data();
   job.rest_tangents = desc.rest_tangents;
   job.bones = influences_.bones.data();
+  job.bones_u8 = bones_u8_.empty() ? nullptr : bones_u8_.data();
+  job.bones_u16 = bones_u16_.empty() ? nullptr : bones_u16_.data();
   job.weights = influences_.weights.data();
   job.blend_factors = blend_factors_.empty() ? nullptr : blend_factors_.data();
   job.centers = centers_.empty() ? nullptr : centers_.data();

@@ -32,6 +32,21 @@ typedef float v16 __attribute__((vector_size(64)));
 
 #define SK_INLINE inline __attribute__((always_inline))
 
+template <class Idx>
+SK_INLINE const Idx* bones_of(const SkinningJob& job);
+template <>
+SK_INLINE const uint8_t* bones_of<uint8_t>(const SkinningJob& job) {
+  return job.bones_u8;
+}
+template <>
+SK_INLINE const uint16_t* bones_of<uint16_t>(const SkinningJob& job) {
+  return job.bones_u16;
+}
+template <>
+SK_INLINE const int32_t* bones_of<int32_t>(const SkinningJob& job) {
+  return job.bones;
+}
+
 // An affine map by columns: p' = c0 x + c1 y + c2 z + c3 (lane 3 unused).
 struct Mat {
   v4 c0, c1, c2, c3;
@@ -97,7 +112,8 @@ SK_INLINE void store_unit(float* out, v4 n) {
 
 #if defined(__AVX512F__)
 // One 16-lane register per palette entry.
-SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* weights,
                     int32_t k) {
   v16 acc = load16(palette[bones[0]]) * weights[0];
   for (int32_t j = 1; j < k; ++j) acc += load16(palette[bones[j]]) * weights[j];
@@ -111,7 +127,8 @@ SK_INLINE void load8x2(const ColumnAffine& a, v8& lo, v8& hi) {
   __builtin_memcpy(&hi, a.c + 8, sizeof hi);
 }
 
-SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* weights,
                     int32_t k) {
   v8 lo, hi;
   load8x2(palette[bones[0]], lo, hi);
@@ -128,7 +145,8 @@ SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const flo
 }
 #else
 // Baseline SSE2: four 4-lane columns.
-SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* weights,
                     int32_t k) {
   Mat acc = to_mat(palette[bones[0]]);
   const float w0 = weights[0];
@@ -159,7 +177,8 @@ SK_INLINE v4 hi4(v8 a) { return __builtin_shufflevector(a, a, 4, 5, 6, 7); }
 
 // Blended dual quaternion (real in lanes 0-3, dual in 4-7), each bone's sign
 // aligned with the vertex's heaviest influence. Not normalized.
-SK_INLINE v8 blend_dq(const SkinningJob& job, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE v8 blend_dq(const SkinningJob& job, const Idx* bones, const float* weights,
                       int32_t k) {
   const DualQuatf* palette = job.dq_palette;
   const v8 pivot = load8(palette[bones[0]]);
@@ -327,7 +346,8 @@ enum class Dq { kRigid, kScaled, kPivot };
 // Pivot mode's blend: as blend_dq, with each bone's dual part moved so that
 // its rigid map takes the vertex a (DQ space) where the bone's scale takes
 // p: d_k += 1/2 q_k (0, S_k p - a).
-SK_INLINE v8 blend_dq_pivot(const SkinningJob& job, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE v8 blend_dq_pivot(const SkinningJob& job, const Idx* bones, const float* weights,
                             int32_t k, const float* p, v4 a) {
   const v8 pivot = load8(job.dq_palette[bones[0]]);
   v8 acc = {0, 0, 0, 0, 0, 0, 0, 0};
@@ -353,8 +373,8 @@ SK_INLINE Mat linear_only(Mat m) {
 }
 
 // DQS map of one vertex, object space.
-template <Dq kMode>
-SK_INLINE Mat dqs_matrix(const SkinningJob& job, const int32_t* bones, const float* weights,
+template <Dq kMode, class Idx>
+SK_INLINE Mat dqs_matrix(const SkinningJob& job, const Idx* bones, const float* weights,
                          int32_t k, const float* p) {
   if constexpr (kMode == Dq::kPivot) {
     const Mat pre = to_mat(job.pre), post = to_mat(job.post);
@@ -378,8 +398,8 @@ SK_INLINE Mat dqs_matrix(const SkinningJob& job, const int32_t* bones, const flo
 }
 
 // COR map of one vertex, object space: p -> P (R S (p - c) + L c).
-template <bool kScaled>
-SK_INLINE Mat cor_matrix(const SkinningJob& job, const int32_t* bones, const float* weights,
+template <bool kScaled, class Idx>
+SK_INLINE Mat cor_matrix(const SkinningJob& job, const Idx* bones, const float* weights,
                          int32_t k, const float* center) {
   Mat lin;
   rotation_of(blend_dq(job, bones, weights, k), lin);
@@ -392,8 +412,8 @@ SK_INLINE Mat cor_matrix(const SkinningJob& job, const int32_t* bones, const flo
   return compose(to_mat(job.post), lin);
 }
 
-template <Kernel kKernel>
-SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const int32_t* bones,
+template <Kernel kKernel, class Idx>
+SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const Idx* bones,
                             const float* weights, int32_t k) {
   const float* p = job.rest_positions + 3 * v;
   if constexpr (kKernel == Kernel::kLBS) {
@@ -418,12 +438,12 @@ SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const int32_t* bo
   }
 }
 
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx>
 void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
   const int32_t k = job.influences_per_vertex;
   for (int64_t v = begin; v < end; ++v) {
     const size_t i3 = 3 * static_cast<size_t>(v);
-    const int32_t* bones = job.bones + static_cast<size_t>(v) * k;
+    const Idx* bones = bones_of<Idx>(job) + static_cast<size_t>(v) * k;
     const float* weights = job.weights + static_cast<size_t>(v) * k;
     const v4 p = load3(job.rest_positions + i3);
     v4 out;
@@ -455,7 +475,7 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
 // stopped. BLEND mixes the LBS and DQS images of the position (the same as
 // applying the mixed map), and builds the mixed linear map only for normals
 // and tangents.
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx>
 int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
   constexpr bool kBlend = kKernel == Kernel::kBlendRigid;
   constexpr bool kLinear = kBlend && (kNormals || kTangents);
@@ -468,7 +488,7 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
     float lin[kLinear ? 9 : 1][8];  // BLEND: the LBS linear part, by columns
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
-      const int32_t* bones = job.bones + vi * k;
+      const Idx* bones = bones_of<Idx>(job) + vi * k;
       const float* weights = job.weights + vi * k;
       q[i] = blend_dq(job, bones, weights, k);
       if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
@@ -561,7 +581,7 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
 // (contiguous palette rows), then the 8 maps transposed so that positions,
 // cofactor normals, tangents and their normalization run one vertex per
 // lane (the same operations, in the same order, as run_range's).
-template <bool kNormals, bool kTangents, bool kOffsets>
+template <bool kNormals, bool kTangents, bool kOffsets, class Idx>
 int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
   const int32_t k = job.influences_per_vertex;
   int64_t v = begin;
@@ -569,7 +589,7 @@ int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
     v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
-      const Mat m = blend(job.lbs_palette, job.bones + vi * k, job.weights + vi * k, k);
+      const Mat m = blend(job.lbs_palette, bones_of<Idx>(job) + vi * k, job.weights + vi * k, k);
       __builtin_memcpy(&lo[i], &m.c0, sizeof(v4));
       __builtin_memcpy(reinterpret_cast<char*>(&lo[i]) + sizeof(v4), &m.c1, sizeof(v4));
       __builtin_memcpy(&hi[i], &m.c2, sizeof(v4));
@@ -602,31 +622,39 @@ int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
   return v;
 }
 
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx>
 void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
   if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid ||
                 kKernel == Kernel::kBlendRigid)
-    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
+    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx>(job, begin, end);
   if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
-    begin = run_lbs8<kNormals, kTangents, kOffsets>(job, begin, end);
-  run_range<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
+    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx>(job, begin, end);
+  run_range<kKernel, kNormals, kTangents, kOffsets, Idx>(job, begin, end);
 }
 
-template <Kernel kKernel>
-void run_kernel(const SkinningJob& job, int64_t begin, int64_t end) {
+template <Kernel kKernel, class Idx>
+void run_kernel_idx(const SkinningJob& job, int64_t begin, int64_t end) {
   const bool normals = job.out_normals && job.rest_normals;
   const bool tangents = job.out_tangents && job.rest_tangents;
   const int sel = (normals ? 4 : 0) | (tangents ? 2 : 0) | (job.output_offsets ? 1 : 0);
   switch (sel) {
-    case 0: return run_block<kKernel, false, false, false>(job, begin, end);
-    case 1: return run_block<kKernel, false, false, true>(job, begin, end);
-    case 2: return run_block<kKernel, false, true, false>(job, begin, end);
-    case 3: return run_block<kKernel, false, true, true>(job, begin, end);
-    case 4: return run_block<kKernel, true, false, false>(job, begin, end);
-    case 5: return run_block<kKernel, true, false, true>(job, begin, end);
-    case 6: return run_block<kKernel, true, true, false>(job, begin, end);
-    default: return run_block<kKernel, true, true, true>(job, begin, end);
+    case 0: return run_block<kKernel, false, false, false, Idx>(job, begin, end);
+    case 1: return run_block<kKernel, false, false, true, Idx>(job, begin, end);
+    case 2: return run_block<kKernel, false, true, false, Idx>(job, begin, end);
+    case 3: return run_block<kKernel, false, true, true, Idx>(job, begin, end);
+    case 4: return run_block<kKernel, true, false, false, Idx>(job, begin, end);
+    case 5: return run_block<kKernel, true, false, true, Idx>(job, begin, end);
+    case 6: return run_block<kKernel, true, true, false, Idx>(job, begin, end);
+    default: return run_block<kKernel, true, true, true, Idx>(job, begin, end);
   }
+}
+
+// The bone slots as the job gives them: 1, 2 or 4 bytes each.
+template <Kernel kKernel>
+void run_kernel(const SkinningJob& job, int64_t begin, int64_t end) {
+  if (job.bones_u8) return run_kernel_idx<kKernel, uint8_t>(job, begin, end);
+  if (job.bones_u16) return run_kernel_idx<kKernel, uint16_t>(job, begin, end);
+  run_kernel_idx<kKernel, int32_t>(job, begin, end);
 }
 
 // Each vertex's map as a row-major 3x4 (for inverting the skinning: the

@@ -416,6 +416,65 @@ TEST(Methods, EveryInstructionSetMatchesTheScalarBaselineAndThreadsDoNotChangeBi
   EXPECT_GE(compared, 32);
 }
 
+// The per-frame kernels read bone slots in 1 byte (palettes up to 256
+// slots), 2 bytes (up to 65536) or 4: the same skin bound with extra unused
+// bones (identity rest and pose) takes the wider paths and must give the
+// same bits, for every method, mode, space and instruction set.
+TEST(Methods, BoneSlotWidthDoesNotChangeBits) {
+  for (bool scaled : {false, true}) {
+    const Scene s = make_scene(4003, scaled);
+    for (int32_t extra : {300, 65536}) {
+      const int32_t nb = kBones + extra;
+      std::vector<glm::dmat4> bind = s.bind, pose = s.pose;
+      bind.resize(nb, glm::dmat4(1.0));
+      pose.resize(nb, glm::dmat4(1.0));
+      const auto bind_rm = row_major(bind), pose_rm = row_major(pose);
+      BindDesc d;
+      d.num_vertices = s.nv;
+      d.rest_positions = s.positions.data();
+      d.rest_normals = s.normals.data();
+      d.num_bones = nb;
+      d.bind_matrices = bind_rm.data();
+      d.influences = {s.nv, s.offsets.data(), s.bones.data(), s.weights.data()};
+      BoundSkin wide(d);
+      wide.set_blend_factors(s.factors.data());
+      wide.set_centers(s.centers.data());
+      BoundSkin narrow = bind_scene(s);
+      for (const glm::dmat4& pre : spaces())
+        for (Method m : kMethods)
+          for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot})
+            for (Isa isa : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512}) {
+              if (!isa_supported(isa)) continue;
+              const Out a = run(narrow, s, m, mode, pre, int(isa), 2);
+              Out b;
+              b.p.resize(3 * s.nv);
+              b.n.resize(3 * s.nv);
+              b.t.resize(3 * s.nv);
+              double pre16[16], post16[16];
+              store_row_major(pre, pre16);
+              store_row_major(glm::inverse(pre), post16);
+              DeformDesc dd;
+              dd.method = m;
+              dd.dqs_scale = mode;
+              dd.num_bones = nb;
+              dd.pose_matrices = pose_rm.data();
+              dd.object_to_skeleton = pre16;
+              dd.skeleton_to_object = post16;
+              dd.out_positions = b.p.data();
+              dd.out_normals = b.n.data();
+              dd.rest_tangents = s.tangents.data();
+              dd.out_tangents = b.t.data();
+              dd.isa = int(isa);
+              dd.threads = 2;
+              wide.deform(dd);
+              ASSERT_EQ(a.p, b.p) << extra << " " << isa_name(isa) << " method " << int(m);
+              ASSERT_EQ(a.n, b.n) << extra << " " << isa_name(isa) << " method " << int(m);
+              ASSERT_EQ(a.t, b.t) << extra << " " << isa_name(isa) << " method " << int(m);
+            }
+    }
+  }
+}
+
 TEST(Methods, MissingPerVertexDataAndUnsupportedIsaAreClearErrors) {
   const Scene s = make_scene(50, false);
   const auto bind_rm = row_major(s.bind);

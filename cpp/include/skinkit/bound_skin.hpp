@@ -100,6 +100,10 @@ class BoundSkin {
   std::vector<glm::dmat4> bind_;          // #B
   std::vector<glm::dmat4> inverse_bind_;  // #B
   PackedInfluences influences_;        // palette slot #B is the identity
+  // influences_.bones narrowed, when the palette (#B + 1 slots) fits: what
+  // the per-frame kernels read (a quarter or half of the bytes).
+  std::vector<uint8_t, UninitializedAllocator<uint8_t>> bones_u8_;
+  std::vector<uint16_t, UninitializedAllocator<uint16_t>> bones_u16_;
   // Per-frame scratch, #B+1 each (see SkinningJob for their spaces).
   std::vector<ColumnAffine> lbs_palette_;
   std::vector<DualQuatf> dq_palette_;

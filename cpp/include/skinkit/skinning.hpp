@@ -71,6 +71,11 @@ struct SkinningJob {
   const float* rest_normals = nullptr;    // #V by 3 or null
   const float* rest_tangents = nullptr;   // #V by 3 or null
   const int32_t* bones = nullptr;         // #V by K palette slots, heaviest first
+  // The same slots in 1 or 2 bytes each, for palettes of up to 256 or 65536
+  // slots (fewer bytes per frame); the per-frame kernels read the first of
+  // bones_u8, bones_u16, bones that is set (run_vertex_matrices: bones).
+  const uint8_t* bones_u8 = nullptr;
+  const uint16_t* bones_u16 = nullptr;
   const float* weights = nullptr;         // #V by K, sum to one
   const float* blend_factors = nullptr;   // #V (BLEND)
   const float* centers = nullptr;         // #V by 3, rest object space (COR)
