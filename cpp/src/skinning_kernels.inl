@@ -287,18 +287,31 @@ struct Soa3 {
   v8 x, y, z;
 };
 
+// Three 8-lane loads and six two-input shuffles (pure data movement: the
+// same values as 24 scalar loads, fewer instructions).
 SK_INLINE Soa3 load_soa(const float* p) {
-  return {v8{p[0], p[3], p[6], p[9], p[12], p[15], p[18], p[21]},
-          v8{p[1], p[4], p[7], p[10], p[13], p[16], p[19], p[22]},
-          v8{p[2], p[5], p[8], p[11], p[14], p[17], p[20], p[23]}};
+  v8 a, b, c;  // x0 y0 z0 x1 y1 z1 x2 y2 | z2 x3 y3 z3 x4 y4 z4 x5 | y5 z5 x6 y6 z6 x7 y7 z7
+  __builtin_memcpy(&a, p, sizeof a);
+  __builtin_memcpy(&b, p + 8, sizeof b);
+  __builtin_memcpy(&c, p + 16, sizeof c);
+  const v8 tx = __builtin_shufflevector(a, b, 0, 3, 6, 9, 12, 15, 0, 0);
+  const v8 ty = __builtin_shufflevector(a, b, 1, 4, 7, 10, 13, 0, 0, 0);
+  const v8 tz = __builtin_shufflevector(a, b, 2, 5, 8, 11, 14, 0, 0, 0);
+  return {__builtin_shufflevector(tx, c, 0, 1, 2, 3, 4, 5, 10, 13),
+          __builtin_shufflevector(ty, c, 0, 1, 2, 3, 4, 8, 11, 14),
+          __builtin_shufflevector(tz, c, 0, 1, 2, 3, 4, 9, 12, 15)};
 }
 
-SK_INLINE void store_soa(float* p, const Soa3& a) {
-  for (int i = 0; i < 8; ++i) {
-    p[3 * i] = a.x[i];
-    p[3 * i + 1] = a.y[i];
-    p[3 * i + 2] = a.z[i];
-  }
+SK_INLINE void store_soa(float* p, const Soa3& s) {
+  const v8 ta = __builtin_shufflevector(s.x, s.y, 0, 8, 0, 1, 9, 0, 2, 10);
+  const v8 tb = __builtin_shufflevector(s.x, s.y, 0, 3, 11, 0, 4, 12, 0, 5);
+  const v8 tc = __builtin_shufflevector(s.x, s.y, 13, 0, 6, 14, 0, 7, 15, 0);
+  const v8 a = __builtin_shufflevector(ta, s.z, 0, 1, 8, 3, 4, 9, 6, 7);
+  const v8 b = __builtin_shufflevector(tb, s.z, 10, 1, 2, 11, 4, 5, 12, 7);
+  const v8 c = __builtin_shufflevector(tc, s.z, 0, 13, 2, 3, 14, 5, 6, 15);
+  __builtin_memcpy(p, &a, sizeof a);
+  __builtin_memcpy(p + 8, &b, sizeof b);
+  __builtin_memcpy(p + 16, &c, sizeof c);
 }
 
 // R(q) a for 8 non-unit quaternions (w, u) with s = 1/|q|^2:
@@ -485,25 +498,26 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
     v8 q[8];
     // COR: the LBS image of each vertex's center; BLEND: of its position.
     float mc[3][8];
-    float lin[kLinear ? 9 : 1][8];  // BLEND: the LBS linear part, by columns
+    // BLEND with normals or tangents: each vertex's LBS map, columns 0-1 and
+    // 2-3, transposed below (as run_lbs8).
+    v8 lo[kLinear ? 8 : 1], hi[kLinear ? 8 : 1];
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
       const Idx* bones = bones_of<Idx>(job) + vi * k;
       const float* weights = job.weights + vi * k;
       q[i] = blend_dq(job, bones, weights, k);
-      if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
+      if constexpr (kLinear) {
+        const Mat a = blend(job.lbs_palette, bones, weights, k);
+        __builtin_memcpy(&lo[i], &a.c0, sizeof(v4));
+        __builtin_memcpy(reinterpret_cast<char*>(&lo[i]) + sizeof(v4), &a.c1, sizeof(v4));
+        __builtin_memcpy(&hi[i], &a.c2, sizeof(v4));
+        __builtin_memcpy(reinterpret_cast<char*>(&hi[i]) + sizeof(v4), &a.c3, sizeof(v4));
+      } else if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
         const Mat a = blend(job.lbs_palette, bones, weights, k);
         const v4 c = point(a, (kBlend ? job.rest_positions : job.centers) + 3 * vi);
         mc[0][i] = c[0];
         mc[1][i] = c[1];
         mc[2][i] = c[2];
-        if constexpr (kLinear) {
-          for (int r = 0; r < 3; ++r) {
-            lin[r][i] = a.c0[r];
-            lin[3 + r][i] = a.c1[r];
-            lin[6 + r][i] = a.c2[r];
-          }
-        }
       }
     }
     transpose8(q);  // q[c] = component c of the 8 blends
@@ -513,7 +527,17 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
     const size_t i3 = 3 * static_cast<size_t>(v);
     const Soa3 p = load_soa(job.rest_positions + i3);
     Soa3 out, moved;
-    if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
+    Soa3 a0{}, a1{}, a2{};  // BLEND, kLinear: the LBS linear part by columns
+    if constexpr (kLinear) {
+      transpose8(lo);
+      transpose8(hi);
+      a0 = {lo[0], lo[1], lo[2]};
+      a1 = {lo[4], lo[5], lo[6]};
+      a2 = {hi[0], hi[1], hi[2]};
+      moved = {a0.x * p.x + a1.x * p.y + a2.x * p.z + hi[4],
+               a0.y * p.x + a1.y * p.y + a2.y * p.z + hi[5],
+               a0.z * p.x + a1.z * p.y + a2.z * p.z + hi[6]};
+    } else if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
       __builtin_memcpy(&moved.x, mc[0], sizeof(v8));
       __builtin_memcpy(&moved.y, mc[1], sizeof(v8));
       __builtin_memcpy(&moved.z, mc[2], sizeof(v8));
@@ -546,12 +570,9 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
       const v8 r[9] = {(ww + xx - yy - zz) * s, 2.0f * (xy + wz) * s, 2.0f * (xz - wy) * s,
                        2.0f * (xy - wz) * s,   (ww - xx + yy - zz) * s, 2.0f * (yz + wx) * s,
                        2.0f * (xz + wy) * s,   2.0f * (yz - wx) * s,   (ww - xx - yy + zz) * s};
+      const v8 lin[9] = {a0.x, a0.y, a0.z, a1.x, a1.y, a1.z, a2.x, a2.y, a2.z};
       v8 m[9];
-      for (int j = 0; j < 9; ++j) {
-        v8 a;
-        __builtin_memcpy(&a, lin[j], sizeof a);
-        m[j] = a + (r[j] - a) * f;
-      }
+      for (int j = 0; j < 9; ++j) m[j] = lin[j] + (r[j] - lin[j]) * f;
       const Soa3 c0{m[0], m[1], m[2]}, c1{m[3], m[4], m[5]}, c2{m[6], m[7], m[8]};
       if (kNormals) {
         // cof(M) n: columns c1 x c2, c2 x c0, c0 x c1.
