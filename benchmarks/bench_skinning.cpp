@@ -193,7 +193,11 @@ void BM_Deform(benchmark::State& state) {
 }
 
 void Arguments(benchmark::internal::Benchmark* b) {
-  const int64_t isas[] = {-1, 0, 2};  // best (AVX2 here), scalar, AVX-512 where the CPU has it
+  // The best instruction set is in the rows above (-1); every other one the
+  // CPU has (the scalar baseline, AVX2 on an AVX-512 machine) once per method.
+  std::vector<int64_t> isas;
+  for (skinkit::Isa isa : {skinkit::Isa::kScalar, skinkit::Isa::kAvx2, skinkit::Isa::kAvx512})
+    if (skinkit::isa_supported(isa) && isa != skinkit::best_isa()) isas.push_back(int64_t(isa));
   for (int64_t t : {1, 2})
     for (int64_t m = 0; m < skinkit::kNumMethods; ++m)
       for (int64_t n : {0, 1}) b->Args({1000000, m, n, t, -1, 0});
@@ -201,8 +205,7 @@ void Arguments(benchmark::internal::Benchmark* b) {
     for (int64_t variant : {1, 2})
       if (variant == 1 || m != 3) b->Args({1000000, m, 0, 2, -1, variant});
   for (int64_t m = 0; m < skinkit::kNumMethods; ++m) {
-    for (int64_t isa : isas)
-      if (isa != -1) b->Args({1000000, m, 0, 1, isa, 0});
+    for (int64_t isa : isas) b->Args({1000000, m, 0, 1, isa, 0});
     b->Args({50000, m, 0, 2, -1, 0});
   }
 }

@@ -7,9 +7,9 @@ Scene: V vertices, 4 random influences each (random bones of 64, random
 weights), 64 rigidly posed bones. Every method goes through the API users
 call: Skin.from_dense once, then skin.deform(method, pose, out=buffer) per
 frame (normals: out_normals too); the one-shot functions
-(skinkit.core.lbs(rest, matrices, indices, weights), ...) are timed too, on
-fresh arrays of the same content each time (not the cached bind) and on the
-same arrays (the cached bind).
+(skinkit.core.lbs(rest, matrices, indices, weights), ...) are timed too:
+a first call (binding: the cache cleared before it) and a repeated call
+(same inputs: the cached bind, after comparing the inputs).
 
 The floor: a one-thread copy (numpy.copyto) of a 256 MB buffer, interleaved
 with the deforms in every repeat, gives the bandwidth B (bytes read + written
@@ -108,10 +108,10 @@ def main():
         fns = {"LBS": sk.lbs, "DQS": sk.dqs, "COR": sk.cor, "BLEND": sk.blend}
         for m in ("LBS", "DQS", "COR", "BLEND"):
             def fresh(m=m):
-                # New arrays of the same content: the cost of a first call.
-                a = [s["rest"].copy(), s["skinning"], s["indices"].copy(), s["weights"].copy()]
+                # The first call: no cached bind.
+                sk.clear_cache()
                 t0 = time.perf_counter()
-                fns[m](*a, **opts[m])
+                fns[m](s["rest"], s["skinning"], s["indices"], s["weights"], **opts[m])
                 return time.perf_counter() - t0
             one_shot.append((m, fresh, lambda m=m: fns[m](s["rest"], s["skinning"], s["indices"],
                                                           s["weights"], **opts[m])))
@@ -152,7 +152,7 @@ def main():
                 m, 100 * (per_frame[m + "+normals"] / per_frame[m] - 1)))
         for m, _, _ in one_shot:
             f, c = min(fresh_t[m]), min(cached_t[m])
-            print("  one-shot %-6s first call %7.2f ms (%.2fx deform), same arrays %6.2f ms "
+            print("  one-shot %-6s first call %7.2f ms (%.2fx deform), repeated %6.2f ms "
                   "(%.2fx)" % (m, f * 1e3, f / per_frame[m], c * 1e3, c / per_frame[m]))
     skin.close()
 

@@ -146,10 +146,9 @@ int pack_vertex(const SparseInfluences& in, int32_t v, int32_t k, int32_t rest_s
   // kept weights are used as they are.)
   const double floor = smooth_pruning && n > k ? list[k].weight / total : 0.0;
   double kept_total = 0.0, reduced_total = 0.0;
-  for (int32_t j = 0; j < kept; ++j) {
-    kept_total += list[j].weight;
-    reduced_total += std::max(0.0, list[j].weight / total - floor);
-  }
+  for (int32_t j = 0; j < kept; ++j) kept_total += list[j].weight;
+  if (floor > 0.0)  // only then is reduced_total used
+    for (int32_t j = 0; j < kept; ++j) reduced_total += std::max(0.0, list[j].weight / total - floor);
   const bool reduce = floor > 0.0 && reduced_total > 1e-12;
   for (int32_t j = 0; j < k; ++j) {
     if (j < kept) {
@@ -242,10 +241,9 @@ SK_FORCE_INLINE int pack_dense(const int32_t* in_bones, const float* in_weights,
   const int32_t kept = std::min(k, n);
   const double floor = smooth_pruning && n > k ? w[k] / total : 0.0;
   double kept_total = 0.0, reduced_total = 0.0;
-  for (int32_t j = 0; j < kept; ++j) {
-    kept_total += w[j];
-    reduced_total += std::max(0.0, w[j] / total - floor);
-  }
+  for (int32_t j = 0; j < kept; ++j) kept_total += w[j];
+  if (floor > 0.0)  // only then is reduced_total used
+    for (int32_t j = 0; j < kept; ++j) reduced_total += std::max(0.0, w[j] / total - floor);
   const bool reduce = floor > 0.0 && reduced_total > 1e-12;
   for (int32_t j = 0; j < k; ++j) {
     if (j < kept) {
