@@ -69,10 +69,13 @@ def scene(v, seed=7):
                 factors=factors, bind=bind, pose=pose, skinning=skinning)
 
 
+CLOCK = time.perf_counter
+
+
 def best(fn, times):
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     fn()
-    times.append(time.perf_counter() - t0)
+    times.append(CLOCK() - t0)
 
 
 def main():
@@ -81,7 +84,15 @@ def main():
     ap.add_argument("--repeats", type=int, default=11)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--no-one-shot", action="store_true")
+    ap.add_argument("--cpu-time", action="store_true",
+                    help="time the copy and the deforms by the calling thread's CPU time "
+                         "instead of wall time: steadier on a shared machine (time spent "
+                         "waiting for a core is not counted), meaningful for --threads 1 "
+                         "only (other threads' work is not counted)")
     args = ap.parse_args()
+    global CLOCK
+    if args.cpu_time:
+        CLOCK = time.thread_time
     v = args.vertices
     s = scene(v)
     skin = sk.Skin.from_dense(s["rest"], s["bind"], s["indices"], s["weights"],
@@ -110,17 +121,18 @@ def main():
             def fresh(m=m):
                 # The first call: no cached bind.
                 sk.clear_cache()
-                t0 = time.perf_counter()
+                t0 = CLOCK()
                 fns[m](s["rest"], s["skinning"], s["indices"], s["weights"], **opts[m])
-                return time.perf_counter() - t0
+                return CLOCK() - t0
             one_shot.append((m, fresh, lambda m=m: fns[m](s["rest"], s["skinning"], s["indices"],
                                                           s["weights"], **opts[m])))
 
     info = sk.runtime_info()
     print("machine: %s, %s, %d CPUs; library ISA %s" % (
         platform.machine(), _cpu_model(), os.cpu_count(), info["isa"]))
-    print("vertices %d, %d influences, %d bones, best of %d, %s" % (
-        v, K, BONES, args.repeats, time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())))
+    print("vertices %d, %d influences, %d bones, best of %d, %s, %s" % (
+        v, K, BONES, args.repeats, "thread CPU time" if args.cpu_time else "wall time",
+        time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())))
     for threads in args.threads:
         sk.configure(threads=threads)
         copy_t = []

@@ -74,7 +74,27 @@ SK_INLINE Mat to_mat(const ColumnAffine& a) {
 // make the CPU forward a partial store, a stall per vertex.
 SK_INLINE v4 load3(const float* p) { return v4{p[0], p[1], p[2], 0.0f}; }
 
-SK_INLINE void store3(float* p, v4 v) { __builtin_memcpy(p, &v, 3 * sizeof(float)); }
+// Two lanes and one (no round trip through the stack, as a 12-byte memcpy
+// of a vector compiles to).
+typedef float v2 __attribute__((vector_size(8)));
+SK_INLINE void store3(float* p, v4 v) {
+  const v2 xy = __builtin_shufflevector(v, v, 0, 1);
+  __builtin_memcpy(p, &xy, sizeof xy);
+  p[2] = v[2];
+}
+
+// Outputs are written once and not read: ask for their cache lines early
+// (the write of a missing line otherwise waits for it to be read from
+// memory, and the stores back up). About 6 KB ahead, once per 16 vertices
+// (192 bytes, three lines) of each output.
+constexpr int64_t kPrefetchVertices = 512;
+SK_INLINE void prefetch_out(float* out, int64_t v, int64_t end) {
+  if ((v & 15) != 0 || v + kPrefetchVertices >= end) return;
+  const char* p = reinterpret_cast<const char*>(out + 3 * (v + kPrefetchVertices));
+  __builtin_prefetch(p, 1, 3);
+  __builtin_prefetch(p + 64, 1, 3);
+  __builtin_prefetch(p + 128, 1, 3);
+}
 
 SK_INLINE v4 splat(float x) { return v4{x, x, x, x}; }
 
@@ -451,11 +471,14 @@ SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const Idx* bones,
   }
 }
 
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx>
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
 void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
-  const int32_t k = job.influences_per_vertex;
+  // kK > 0: the count of influences fixed at compile time (loops unrolled).
+  const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   for (int64_t v = begin; v < end; ++v) {
     const size_t i3 = 3 * static_cast<size_t>(v);
+    prefetch_out(job.out_positions, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
     const Idx* bones = bones_of<Idx>(job) + static_cast<size_t>(v) * k;
     const float* weights = job.weights + static_cast<size_t>(v) * k;
     const v4 p = load3(job.rest_positions + i3);
@@ -474,7 +497,7 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
       if (kTangents) store_unit(job.out_tangents + i3, rotate(q, load3(job.rest_tangents + i3)));
     } else {
       const Mat m = vertex_matrix<kKernel>(job, v, bones, weights, k);
-      out = point(m, p);
+      out = point(m, job.rest_positions + i3);  // broadcasts from memory
       if (kNormals) store_unit(job.out_normals + i3, cofactor(m, job.rest_normals + i3));
       if (kTangents) store_unit(job.out_tangents + i3, linear(m, load3(job.rest_tangents + i3)));
     }
@@ -488,13 +511,16 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
 // stopped. BLEND mixes the LBS and DQS images of the position (the same as
 // applying the mixed map), and builds the mixed linear map only for normals
 // and tangents.
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx>
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
 int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
   constexpr bool kBlend = kKernel == Kernel::kBlendRigid;
   constexpr bool kLinear = kBlend && (kNormals || kTangents);
-  const int32_t k = job.influences_per_vertex;
+  // kK > 0: the count of influences fixed at compile time (loops unrolled).
+  const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
+    prefetch_out(job.out_positions, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
     v8 q[8];
     // COR: the LBS image of each vertex's center; BLEND: of its position.
     float mc[3][8];
@@ -602,11 +628,14 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
 // (contiguous palette rows), then the 8 maps transposed so that positions,
 // cofactor normals, tangents and their normalization run one vertex per
 // lane (the same operations, in the same order, as run_range's).
-template <bool kNormals, bool kTangents, bool kOffsets, class Idx>
+template <bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
 int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
-  const int32_t k = job.influences_per_vertex;
+  // kK > 0: the count of influences fixed at compile time (loops unrolled).
+  const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
+    prefetch_out(job.out_positions, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
     v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
@@ -643,14 +672,14 @@ int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
   return v;
 }
 
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx>
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK = 0>
 void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
   if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid ||
                 kKernel == Kernel::kBlendRigid)
-    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx>(job, begin, end);
+    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
   if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
-    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx>(job, begin, end);
-  run_range<kKernel, kNormals, kTangents, kOffsets, Idx>(job, begin, end);
+    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
+  run_range<kKernel, kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
 }
 
 template <Kernel kKernel, class Idx>
@@ -658,6 +687,12 @@ void run_kernel_idx(const SkinningJob& job, int64_t begin, int64_t end) {
   const bool normals = job.out_normals && job.rest_normals;
   const bool tangents = job.out_tangents && job.rest_tangents;
   const int sel = (normals ? 4 : 0) | (tangents ? 2 : 0) | (job.output_offsets ? 1 : 0);
+  // Four influences (the game-engine and Blender-export norm), positions
+  // with or without normals: the loops over influences unrolled. The same
+  // operations in the same order as the general loop: the same bits.
+  if (job.influences_per_vertex == 4 && (sel == 0 || sel == 4))
+    return sel == 0 ? run_block<kKernel, false, false, false, Idx, 4>(job, begin, end)
+                    : run_block<kKernel, true, false, false, Idx, 4>(job, begin, end);
   switch (sel) {
     case 0: return run_block<kKernel, false, false, false, Idx>(job, begin, end);
     case 1: return run_block<kKernel, false, false, true, Idx>(job, begin, end);
