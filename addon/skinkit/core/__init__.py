@@ -139,8 +139,10 @@ def _equal_bits(a, b):
         return a is b
     if a.shape != b.shape or a.dtype != b.dtype:
         return False
-    x = a.reshape(-1).view(np.uint8 if a.itemsize == 1 else "u%d" % a.itemsize)
-    y = b.reshape(-1).view(x.dtype)
+    # As 8-byte words where the size allows (half the elements to compare).
+    word = np.uint64 if a.nbytes % 8 == 0 else np.uint8 if a.itemsize == 1 else "u%d" % a.itemsize
+    x = a.reshape(-1).view(np.uint8).view(word)
+    y = b.reshape(-1).view(np.uint8).view(word)
     scratch = np.empty(min(_CHUNK, x.size), dtype=bool)
     for i in range(0, x.size, _CHUNK):
         n = min(_CHUNK, x.size - i)
