@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include <glm/matrix.hpp>
@@ -15,10 +16,22 @@ namespace skinkit {
 namespace {
 
 void require_finite(const float* data, size_t count, const char* name) {
-  for (size_t i = 0; i < count; ++i)
-    if (!std::isfinite(data[i]))
-      throw InvalidArgument(std::string(name) + ": vertex " + std::to_string(i / 3) +
-                            " is not finite");
+  // A branch-free test of the exponent bits, 1024 values at a time (it
+  // vectorizes); the exact place is looked for only once one is found.
+  for (size_t b = 0; b < count; b += 1024) {
+    const size_t e = std::min(count, b + 1024);
+    uint32_t bad = 0;
+    for (size_t i = b; i < e; ++i) {
+      uint32_t u;
+      std::memcpy(&u, data + i, sizeof u);
+      bad |= static_cast<uint32_t>((u & 0x7f800000u) == 0x7f800000u);
+    }
+    if (!bad) continue;
+    for (size_t i = b; i < e; ++i)
+      if (!std::isfinite(data[i]))
+        throw InvalidArgument(std::string(name) + ": vertex " + std::to_string(i / 3) +
+                              " is not finite");
+  }
 }
 
 ColumnAffine to_affine(const glm::dmat4& m) {
@@ -106,7 +119,25 @@ BoundSkin::BoundSkin(const BindDesc& desc) {
     inverse_bind_[i] = glm::inverse(m);
   }
   influences_ = pack_influences(desc.influences, num_bones_, desc.max_influences,
-                                /*rest_slot=*/num_bones_, desc.smooth_pruning);
+                                /*rest_slot=*/num_bones_, desc.smooth_pruning, desc.threads);
+  const size_t slots = influences_.bones.size();
+  const int32_t* wide = influences_.bones.data();
+  if (num_bones_ + 1 <= 256) {
+    bones_u8_.resize(slots);
+    uint8_t* narrow = bones_u8_.data();
+    parallel_for_blocks(static_cast<int64_t>(slots), 1 << 18, 1 << 18, desc.threads,
+                        [=](int64_t b, int64_t e) {
+                          for (int64_t i = b; i < e; ++i) narrow[i] = static_cast<uint8_t>(wide[i]);
+                        });
+  } else if (num_bones_ + 1 <= 65536) {
+    bones_u16_.resize(slots);
+    uint16_t* narrow = bones_u16_.data();
+    parallel_for_blocks(static_cast<int64_t>(slots), 1 << 18, 1 << 18, desc.threads,
+                        [=](int64_t b, int64_t e) {
+                          for (int64_t i = b; i < e; ++i)
+                            narrow[i] = static_cast<uint16_t>(wide[i]);
+                        });
+  }
   lbs_palette_.resize(num_bones_ + 1);
   dq_palette_.resize(num_bones_ + 1);
   scale_palette_.resize(num_bones_ + 1);
@@ -225,6 +256,8 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.rest_normals = rest_normals_.empty() ? nullptr : rest_normals_.data();
   job.rest_tangents = desc.rest_tangents;
   job.bones = influences_.bones.data();
+  job.bones_u8 = bones_u8_.empty() ? nullptr : bones_u8_.data();
+  job.bones_u16 = bones_u16_.empty() ? nullptr : bones_u16_.data();
   job.weights = influences_.weights.data();
   job.blend_factors = blend_factors_.empty() ? nullptr : blend_factors_.data();
   job.centers = centers_.empty() ? nullptr : centers_.data();
@@ -243,19 +276,28 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.out_normals = desc.out_normals;
   job.out_tangents = desc.out_tangents;
 
+  // Threads only from 16k vertices each (below that a thread costs more than
+  // it saves), in blocks claimed as threads come free: on a shared machine a
+  // late thread then costs one block, not half the frame. Blocks start at
+  // multiples of 64 vertices, so the kernels' 8-vertex steps fall on the
+  // same vertices for any thread count (identical results), and no two
+  // threads write one cache line of an output.
+  const int32_t threads = desc.threads > 0 ? desc.threads : default_thread_count();
+  const int64_t per_thread_share = num_vertices_ / (8 * static_cast<int64_t>(threads));
+  const int64_t block =
+      std::min<int64_t>(16384, std::max<int64_t>(2048, (per_thread_share + 63) / 64 * 64));
   if (desc.out_matrices) {
     job.out_matrices = desc.out_matrices;
     const SkinningJob* j = &job;
-    parallel_for(num_vertices_, 16384, desc.threads,
-                 [j](int64_t begin, int64_t end) { run_vertex_matrices(*j, begin, end); });
+    parallel_for_blocks(num_vertices_, block, 16384, threads,
+                        [j](int64_t begin, int64_t end) { run_vertex_matrices(*j, begin, end); });
     return;
   }
   struct Task {
     const SkinningJob* job;
     Isa isa;
   } task{&job, isa};
-  // Chunks of at least 16k vertices: below that a thread costs more than it saves.
-  parallel_for(num_vertices_, 16384, desc.threads, [&task](int64_t begin, int64_t end) {
+  parallel_for_blocks(num_vertices_, block, 16384, threads, [&task](int64_t begin, int64_t end) {
     run_skinning(*task.job, begin, end, task.isa);
   });
 }

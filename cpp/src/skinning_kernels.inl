@@ -32,6 +32,21 @@ typedef float v16 __attribute__((vector_size(64)));
 
 #define SK_INLINE inline __attribute__((always_inline))
 
+template <class Idx>
+SK_INLINE const Idx* bones_of(const SkinningJob& job);
+template <>
+SK_INLINE const uint8_t* bones_of<uint8_t>(const SkinningJob& job) {
+  return job.bones_u8;
+}
+template <>
+SK_INLINE const uint16_t* bones_of<uint16_t>(const SkinningJob& job) {
+  return job.bones_u16;
+}
+template <>
+SK_INLINE const int32_t* bones_of<int32_t>(const SkinningJob& job) {
+  return job.bones;
+}
+
 // An affine map by columns: p' = c0 x + c1 y + c2 z + c3 (lane 3 unused).
 struct Mat {
   v4 c0, c1, c2, c3;
@@ -59,7 +74,27 @@ SK_INLINE Mat to_mat(const ColumnAffine& a) {
 // make the CPU forward a partial store, a stall per vertex.
 SK_INLINE v4 load3(const float* p) { return v4{p[0], p[1], p[2], 0.0f}; }
 
-SK_INLINE void store3(float* p, v4 v) { __builtin_memcpy(p, &v, 3 * sizeof(float)); }
+// Two lanes and one (no round trip through the stack, as a 12-byte memcpy
+// of a vector compiles to).
+typedef float v2 __attribute__((vector_size(8)));
+SK_INLINE void store3(float* p, v4 v) {
+  const v2 xy = __builtin_shufflevector(v, v, 0, 1);
+  __builtin_memcpy(p, &xy, sizeof xy);
+  p[2] = v[2];
+}
+
+// Outputs are written once and not read: ask for their cache lines early
+// (the write of a missing line otherwise waits for it to be read from
+// memory, and the stores back up). About 6 KB ahead, once per 16 vertices
+// (192 bytes, three lines) of each output.
+constexpr int64_t kPrefetchVertices = 512;
+SK_INLINE void prefetch_out(float* out, int64_t v, int64_t end) {
+  if ((v & 15) != 0 || v + kPrefetchVertices >= end) return;
+  const char* p = reinterpret_cast<const char*>(out + 3 * (v + kPrefetchVertices));
+  __builtin_prefetch(p, 1, 3);
+  __builtin_prefetch(p + 64, 1, 3);
+  __builtin_prefetch(p + 128, 1, 3);
+}
 
 SK_INLINE v4 splat(float x) { return v4{x, x, x, x}; }
 
@@ -97,7 +132,8 @@ SK_INLINE void store_unit(float* out, v4 n) {
 
 #if defined(__AVX512F__)
 // One 16-lane register per palette entry.
-SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* weights,
                     int32_t k) {
   v16 acc = load16(palette[bones[0]]) * weights[0];
   for (int32_t j = 1; j < k; ++j) acc += load16(palette[bones[j]]) * weights[j];
@@ -111,7 +147,8 @@ SK_INLINE void load8x2(const ColumnAffine& a, v8& lo, v8& hi) {
   __builtin_memcpy(&hi, a.c + 8, sizeof hi);
 }
 
-SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* weights,
                     int32_t k) {
   v8 lo, hi;
   load8x2(palette[bones[0]], lo, hi);
@@ -128,7 +165,8 @@ SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const flo
 }
 #else
 // Baseline SSE2: four 4-lane columns.
-SK_INLINE Mat blend(const ColumnAffine* palette, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* weights,
                     int32_t k) {
   Mat acc = to_mat(palette[bones[0]]);
   const float w0 = weights[0];
@@ -159,7 +197,8 @@ SK_INLINE v4 hi4(v8 a) { return __builtin_shufflevector(a, a, 4, 5, 6, 7); }
 
 // Blended dual quaternion (real in lanes 0-3, dual in 4-7), each bone's sign
 // aligned with the vertex's heaviest influence. Not normalized.
-SK_INLINE v8 blend_dq(const SkinningJob& job, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE v8 blend_dq(const SkinningJob& job, const Idx* bones, const float* weights,
                       int32_t k) {
   const DualQuatf* palette = job.dq_palette;
   const v8 pivot = load8(palette[bones[0]]);
@@ -268,18 +307,31 @@ struct Soa3 {
   v8 x, y, z;
 };
 
+// Three 8-lane loads and six two-input shuffles (pure data movement: the
+// same values as 24 scalar loads, fewer instructions).
 SK_INLINE Soa3 load_soa(const float* p) {
-  return {v8{p[0], p[3], p[6], p[9], p[12], p[15], p[18], p[21]},
-          v8{p[1], p[4], p[7], p[10], p[13], p[16], p[19], p[22]},
-          v8{p[2], p[5], p[8], p[11], p[14], p[17], p[20], p[23]}};
+  v8 a, b, c;  // x0 y0 z0 x1 y1 z1 x2 y2 | z2 x3 y3 z3 x4 y4 z4 x5 | y5 z5 x6 y6 z6 x7 y7 z7
+  __builtin_memcpy(&a, p, sizeof a);
+  __builtin_memcpy(&b, p + 8, sizeof b);
+  __builtin_memcpy(&c, p + 16, sizeof c);
+  const v8 tx = __builtin_shufflevector(a, b, 0, 3, 6, 9, 12, 15, 0, 0);
+  const v8 ty = __builtin_shufflevector(a, b, 1, 4, 7, 10, 13, 0, 0, 0);
+  const v8 tz = __builtin_shufflevector(a, b, 2, 5, 8, 11, 14, 0, 0, 0);
+  return {__builtin_shufflevector(tx, c, 0, 1, 2, 3, 4, 5, 10, 13),
+          __builtin_shufflevector(ty, c, 0, 1, 2, 3, 4, 8, 11, 14),
+          __builtin_shufflevector(tz, c, 0, 1, 2, 3, 4, 9, 12, 15)};
 }
 
-SK_INLINE void store_soa(float* p, const Soa3& a) {
-  for (int i = 0; i < 8; ++i) {
-    p[3 * i] = a.x[i];
-    p[3 * i + 1] = a.y[i];
-    p[3 * i + 2] = a.z[i];
-  }
+SK_INLINE void store_soa(float* p, const Soa3& s) {
+  const v8 ta = __builtin_shufflevector(s.x, s.y, 0, 8, 0, 1, 9, 0, 2, 10);
+  const v8 tb = __builtin_shufflevector(s.x, s.y, 0, 3, 11, 0, 4, 12, 0, 5);
+  const v8 tc = __builtin_shufflevector(s.x, s.y, 13, 0, 6, 14, 0, 7, 15, 0);
+  const v8 a = __builtin_shufflevector(ta, s.z, 0, 1, 8, 3, 4, 9, 6, 7);
+  const v8 b = __builtin_shufflevector(tb, s.z, 10, 1, 2, 11, 4, 5, 12, 7);
+  const v8 c = __builtin_shufflevector(tc, s.z, 0, 13, 2, 3, 14, 5, 6, 15);
+  __builtin_memcpy(p, &a, sizeof a);
+  __builtin_memcpy(p + 8, &b, sizeof b);
+  __builtin_memcpy(p + 16, &c, sizeof c);
 }
 
 // R(q) a for 8 non-unit quaternions (w, u) with s = 1/|q|^2:
@@ -292,11 +344,31 @@ SK_INLINE Soa3 rotate8(v8 w, const Soa3& u, v8 s, const Soa3& a) {
           a.z + s * (w * tz + (u.x * ty - u.y * tx))};
 }
 
+// Lane-wise square root (correctly rounded, as sqrtss: the same bits as the
+// scalar path's).
+SK_INLINE v8 sqrt8(v8 x) {
+#if defined(__AVX__)
+  return __builtin_ia32_sqrtps256(x);
+#elif !defined(__SSE__)
+  for (int i = 0; i < 8; ++i) x[i] = __builtin_sqrtf(x[i]);
+  return x;
+#else
+  const v4 lo = __builtin_ia32_sqrtps(__builtin_shufflevector(x, x, 0, 1, 2, 3));
+  const v4 hi = __builtin_ia32_sqrtps(__builtin_shufflevector(x, x, 4, 5, 6, 7));
+  return __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7);
+#endif
+}
+
+// As store_unit, one vertex per lane: a degenerate vector stays zero.
 SK_INLINE Soa3 unit8(const Soa3& a) {
   const v8 len2 = a.x * a.x + a.y * a.y + a.z * a.z;
-  v8 inv;
-  for (int i = 0; i < 8; ++i) inv[i] = len2[i] > 0.0f ? 1.0f / __builtin_sqrtf(len2[i]) : 0.0f;
+  const v8i nonzero = len2 > 0.0f;
+  const v8 inv = (v8)((v8i)(1.0f / sqrt8(len2)) & nonzero);
   return {a.x * inv, a.y * inv, a.z * inv};
+}
+
+SK_INLINE Soa3 cross8(const Soa3& a, const Soa3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 
 SK_INLINE Soa3 sub(const Soa3& a, const Soa3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
@@ -307,7 +379,8 @@ enum class Dq { kRigid, kScaled, kPivot };
 // Pivot mode's blend: as blend_dq, with each bone's dual part moved so that
 // its rigid map takes the vertex a (DQ space) where the bone's scale takes
 // p: d_k += 1/2 q_k (0, S_k p - a).
-SK_INLINE v8 blend_dq_pivot(const SkinningJob& job, const int32_t* bones, const float* weights,
+template <class Idx>
+SK_INLINE v8 blend_dq_pivot(const SkinningJob& job, const Idx* bones, const float* weights,
                             int32_t k, const float* p, v4 a) {
   const v8 pivot = load8(job.dq_palette[bones[0]]);
   v8 acc = {0, 0, 0, 0, 0, 0, 0, 0};
@@ -333,8 +406,8 @@ SK_INLINE Mat linear_only(Mat m) {
 }
 
 // DQS map of one vertex, object space.
-template <Dq kMode>
-SK_INLINE Mat dqs_matrix(const SkinningJob& job, const int32_t* bones, const float* weights,
+template <Dq kMode, class Idx>
+SK_INLINE Mat dqs_matrix(const SkinningJob& job, const Idx* bones, const float* weights,
                          int32_t k, const float* p) {
   if constexpr (kMode == Dq::kPivot) {
     const Mat pre = to_mat(job.pre), post = to_mat(job.post);
@@ -358,8 +431,8 @@ SK_INLINE Mat dqs_matrix(const SkinningJob& job, const int32_t* bones, const flo
 }
 
 // COR map of one vertex, object space: p -> P (R S (p - c) + L c).
-template <bool kScaled>
-SK_INLINE Mat cor_matrix(const SkinningJob& job, const int32_t* bones, const float* weights,
+template <bool kScaled, class Idx>
+SK_INLINE Mat cor_matrix(const SkinningJob& job, const Idx* bones, const float* weights,
                          int32_t k, const float* center) {
   Mat lin;
   rotation_of(blend_dq(job, bones, weights, k), lin);
@@ -372,8 +445,8 @@ SK_INLINE Mat cor_matrix(const SkinningJob& job, const int32_t* bones, const flo
   return compose(to_mat(job.post), lin);
 }
 
-template <Kernel kKernel>
-SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const int32_t* bones,
+template <Kernel kKernel, class Idx>
+SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const Idx* bones,
                             const float* weights, int32_t k) {
   const float* p = job.rest_positions + 3 * v;
   if constexpr (kKernel == Kernel::kLBS) {
@@ -398,12 +471,15 @@ SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const int32_t* bo
   }
 }
 
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
 void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
-  const int32_t k = job.influences_per_vertex;
+  // kK > 0: the count of influences fixed at compile time (loops unrolled).
+  const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   for (int64_t v = begin; v < end; ++v) {
     const size_t i3 = 3 * static_cast<size_t>(v);
-    const int32_t* bones = job.bones + static_cast<size_t>(v) * k;
+    prefetch_out(job.out_positions, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
+    const Idx* bones = bones_of<Idx>(job) + static_cast<size_t>(v) * k;
     const float* weights = job.weights + static_cast<size_t>(v) * k;
     const v4 p = load3(job.rest_positions + i3);
     v4 out;
@@ -421,7 +497,7 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
       if (kTangents) store_unit(job.out_tangents + i3, rotate(q, load3(job.rest_tangents + i3)));
     } else {
       const Mat m = vertex_matrix<kKernel>(job, v, bones, weights, k);
-      out = point(m, p);
+      out = point(m, job.rest_positions + i3);  // broadcasts from memory
       if (kNormals) store_unit(job.out_normals + i3, cofactor(m, job.rest_normals + i3));
       if (kTangents) store_unit(job.out_tangents + i3, linear(m, load3(job.rest_tangents + i3)));
     }
@@ -430,22 +506,41 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
   }
 }
 
-// The rigid kernels (DQS, COR), 8 vertices per step; the caller finishes the
-// last (end - begin) % 8 with run_range. Returns where it stopped.
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
+// The rigid kernels (DQS, COR, BLEND), 8 vertices per step; the caller
+// finishes the last (end - begin) % 8 with run_range. Returns where it
+// stopped. BLEND mixes the LBS and DQS images of the position (the same as
+// applying the mixed map), and builds the mixed linear map only for normals
+// and tangents.
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
 int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
-  const int32_t k = job.influences_per_vertex;
+  constexpr bool kBlend = kKernel == Kernel::kBlendRigid;
+  constexpr bool kLinear = kBlend && (kNormals || kTangents);
+  // kK > 0: the count of influences fixed at compile time (loops unrolled).
+  const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
+    prefetch_out(job.out_positions, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
     v8 q[8];
-    float mc[3][8];  // COR: the LBS image of each vertex's center
+    // COR: the LBS image of each vertex's center; BLEND: of its position.
+    float mc[3][8];
+    // BLEND with normals or tangents: each vertex's LBS map, columns 0-1 and
+    // 2-3, transposed below (as run_lbs8).
+    v8 lo[kLinear ? 8 : 1], hi[kLinear ? 8 : 1];
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
-      const int32_t* bones = job.bones + vi * k;
+      const Idx* bones = bones_of<Idx>(job) + vi * k;
       const float* weights = job.weights + vi * k;
       q[i] = blend_dq(job, bones, weights, k);
-      if constexpr (kKernel == Kernel::kCORRigid) {
-        const v4 c = point(blend(job.lbs_palette, bones, weights, k), job.centers + 3 * vi);
+      if constexpr (kLinear) {
+        const Mat a = blend(job.lbs_palette, bones, weights, k);
+        __builtin_memcpy(&lo[i], &a.c0, sizeof(v4));
+        __builtin_memcpy(reinterpret_cast<char*>(&lo[i]) + sizeof(v4), &a.c1, sizeof(v4));
+        __builtin_memcpy(&hi[i], &a.c2, sizeof(v4));
+        __builtin_memcpy(reinterpret_cast<char*>(&hi[i]) + sizeof(v4), &a.c3, sizeof(v4));
+      } else if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
+        const Mat a = blend(job.lbs_palette, bones, weights, k);
+        const v4 c = point(a, (kBlend ? job.rest_positions : job.centers) + 3 * vi);
         mc[0][i] = c[0];
         mc[1][i] = c[1];
         mc[2][i] = c[2];
@@ -457,8 +552,23 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
     const v8 s = 1.0f / (w * w + u.x * u.x + u.y * u.y + u.z * u.z);
     const size_t i3 = 3 * static_cast<size_t>(v);
     const Soa3 p = load_soa(job.rest_positions + i3);
-    Soa3 out;
-    if constexpr (kKernel == Kernel::kDQSRigid) {
+    Soa3 out, moved;
+    Soa3 a0{}, a1{}, a2{};  // BLEND, kLinear: the LBS linear part by columns
+    if constexpr (kLinear) {
+      transpose8(lo);
+      transpose8(hi);
+      a0 = {lo[0], lo[1], lo[2]};
+      a1 = {lo[4], lo[5], lo[6]};
+      a2 = {hi[0], hi[1], hi[2]};
+      moved = {a0.x * p.x + a1.x * p.y + a2.x * p.z + hi[4],
+               a0.y * p.x + a1.y * p.y + a2.y * p.z + hi[5],
+               a0.z * p.x + a1.z * p.y + a2.z * p.z + hi[6]};
+    } else if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
+      __builtin_memcpy(&moved.x, mc[0], sizeof(v8));
+      __builtin_memcpy(&moved.y, mc[1], sizeof(v8));
+      __builtin_memcpy(&moved.z, mc[2], sizeof(v8));
+    }
+    if constexpr (kKernel == Kernel::kDQSRigid || kBlend) {
       // Translation 2 s (w du - dw u + u x du).
       const v8 dw = q[4];
       const Soa3 du{q[5], q[6], q[7]};
@@ -468,44 +578,139 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
       out = add(rotate8(w, u, s, p), t);
     } else {
       const Soa3 c = load_soa(job.centers + i3);
-      Soa3 moved;
-      __builtin_memcpy(&moved.x, mc[0], sizeof(v8));
-      __builtin_memcpy(&moved.y, mc[1], sizeof(v8));
-      __builtin_memcpy(&moved.z, mc[2], sizeof(v8));
       out = add(rotate8(w, u, s, sub(p, c)), moved);
+    }
+    v8 f{};
+    if constexpr (kBlend) {
+      __builtin_memcpy(&f, job.blend_factors + v, sizeof f);
+      out = {moved.x + (out.x - moved.x) * f, moved.y + (out.y - moved.y) * f,
+             moved.z + (out.z - moved.z) * f};
     }
     if (kOffsets) out = sub(out, p);
     store_soa(job.out_positions + i3, out);
-    if (kNormals)
-      store_soa(job.out_normals + i3, unit8(rotate8(w, u, s, load_soa(job.rest_normals + i3))));
-    if (kTangents)
-      store_soa(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
+    if constexpr (kLinear) {
+      // Columns of the mixed linear map A + f (R - A), R the rotation of q.
+      const v8 ww = w * w, xx = u.x * u.x, yy = u.y * u.y, zz = u.z * u.z;
+      const v8 xy = u.x * u.y, xz = u.x * u.z, yz = u.y * u.z;
+      const v8 wx = w * u.x, wy = w * u.y, wz = w * u.z;
+      const v8 r[9] = {(ww + xx - yy - zz) * s, 2.0f * (xy + wz) * s, 2.0f * (xz - wy) * s,
+                       2.0f * (xy - wz) * s,   (ww - xx + yy - zz) * s, 2.0f * (yz + wx) * s,
+                       2.0f * (xz + wy) * s,   2.0f * (yz - wx) * s,   (ww - xx - yy + zz) * s};
+      const v8 lin[9] = {a0.x, a0.y, a0.z, a1.x, a1.y, a1.z, a2.x, a2.y, a2.z};
+      v8 m[9];
+      for (int j = 0; j < 9; ++j) m[j] = lin[j] + (r[j] - lin[j]) * f;
+      const Soa3 c0{m[0], m[1], m[2]}, c1{m[3], m[4], m[5]}, c2{m[6], m[7], m[8]};
+      if (kNormals) {
+        // cof(M) n: columns c1 x c2, c2 x c0, c0 x c1.
+        const Soa3 n = load_soa(job.rest_normals + i3);
+        const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
+        store_soa(job.out_normals + i3,
+                  unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
+                         k0.z * n.x + k1.z * n.y + k2.z * n.z}));
+      }
+      if (kTangents) {
+        const Soa3 t = load_soa(job.rest_tangents + i3);
+        store_soa(job.out_tangents + i3,
+                  unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
+                         c0.z * t.x + c1.z * t.y + c2.z * t.z}));
+      }
+    } else {
+      if (kNormals)
+        store_soa(job.out_normals + i3, unit8(rotate8(w, u, s, load_soa(job.rest_normals + i3))));
+      if (kTangents)
+        store_soa(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
+    }
   }
   return v;
 }
 
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets>
-void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
-  if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid)
-    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
-  run_range<kKernel, kNormals, kTangents, kOffsets>(job, begin, end);
+// LBS with normals or tangents, 8 vertices per step: the blends per vertex
+// (contiguous palette rows), then the 8 maps transposed so that positions,
+// cofactor normals, tangents and their normalization run one vertex per
+// lane (the same operations, in the same order, as run_range's).
+template <bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
+int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
+  // kK > 0: the count of influences fixed at compile time (loops unrolled).
+  const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
+  int64_t v = begin;
+  for (; v + 8 <= end; v += 8) {
+    prefetch_out(job.out_positions, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
+    v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
+    for (int i = 0; i < 8; ++i) {
+      const size_t vi = static_cast<size_t>(v + i);
+      const Mat m = blend(job.lbs_palette, bones_of<Idx>(job) + vi * k, job.weights + vi * k, k);
+      __builtin_memcpy(&lo[i], &m.c0, sizeof(v4));
+      __builtin_memcpy(reinterpret_cast<char*>(&lo[i]) + sizeof(v4), &m.c1, sizeof(v4));
+      __builtin_memcpy(&hi[i], &m.c2, sizeof(v4));
+      __builtin_memcpy(reinterpret_cast<char*>(&hi[i]) + sizeof(v4), &m.c3, sizeof(v4));
+    }
+    transpose8(lo);  // lo[0..2]: column 0, lo[4..6]: column 1
+    transpose8(hi);  // hi[0..2]: column 2, hi[4..6]: translation
+    const Soa3 c0{lo[0], lo[1], lo[2]}, c1{lo[4], lo[5], lo[6]};
+    const Soa3 c2{hi[0], hi[1], hi[2]}, c3{hi[4], hi[5], hi[6]};
+    const size_t i3 = 3 * static_cast<size_t>(v);
+    const Soa3 p = load_soa(job.rest_positions + i3);
+    Soa3 out{c0.x * p.x + c1.x * p.y + c2.x * p.z + c3.x, c0.y * p.x + c1.y * p.y + c2.y * p.z + c3.y,
+             c0.z * p.x + c1.z * p.y + c2.z * p.z + c3.z};
+    if (kOffsets) out = sub(out, p);
+    store_soa(job.out_positions + i3, out);
+    if (kNormals) {
+      const Soa3 n = load_soa(job.rest_normals + i3);
+      const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
+      store_soa(job.out_normals + i3,
+                unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
+                       k0.z * n.x + k1.z * n.y + k2.z * n.z}));
+    }
+    if (kTangents) {
+      const Soa3 t = load_soa(job.rest_tangents + i3);
+      store_soa(job.out_tangents + i3,
+                unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
+                       c0.z * t.x + c1.z * t.y + c2.z * t.z}));
+    }
+  }
+  return v;
 }
 
-template <Kernel kKernel>
-void run_kernel(const SkinningJob& job, int64_t begin, int64_t end) {
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK = 0>
+void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
+  if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid ||
+                kKernel == Kernel::kBlendRigid)
+    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
+  if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
+    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
+  run_range<kKernel, kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
+}
+
+template <Kernel kKernel, class Idx>
+void run_kernel_idx(const SkinningJob& job, int64_t begin, int64_t end) {
   const bool normals = job.out_normals && job.rest_normals;
   const bool tangents = job.out_tangents && job.rest_tangents;
   const int sel = (normals ? 4 : 0) | (tangents ? 2 : 0) | (job.output_offsets ? 1 : 0);
+  // Four influences (the game-engine and Blender-export norm), positions
+  // with or without normals: the loops over influences unrolled. The same
+  // operations in the same order as the general loop: the same bits.
+  if (job.influences_per_vertex == 4 && (sel == 0 || sel == 4))
+    return sel == 0 ? run_block<kKernel, false, false, false, Idx, 4>(job, begin, end)
+                    : run_block<kKernel, true, false, false, Idx, 4>(job, begin, end);
   switch (sel) {
-    case 0: return run_block<kKernel, false, false, false>(job, begin, end);
-    case 1: return run_block<kKernel, false, false, true>(job, begin, end);
-    case 2: return run_block<kKernel, false, true, false>(job, begin, end);
-    case 3: return run_block<kKernel, false, true, true>(job, begin, end);
-    case 4: return run_block<kKernel, true, false, false>(job, begin, end);
-    case 5: return run_block<kKernel, true, false, true>(job, begin, end);
-    case 6: return run_block<kKernel, true, true, false>(job, begin, end);
-    default: return run_block<kKernel, true, true, true>(job, begin, end);
+    case 0: return run_block<kKernel, false, false, false, Idx>(job, begin, end);
+    case 1: return run_block<kKernel, false, false, true, Idx>(job, begin, end);
+    case 2: return run_block<kKernel, false, true, false, Idx>(job, begin, end);
+    case 3: return run_block<kKernel, false, true, true, Idx>(job, begin, end);
+    case 4: return run_block<kKernel, true, false, false, Idx>(job, begin, end);
+    case 5: return run_block<kKernel, true, false, true, Idx>(job, begin, end);
+    case 6: return run_block<kKernel, true, true, false, Idx>(job, begin, end);
+    default: return run_block<kKernel, true, true, true, Idx>(job, begin, end);
   }
+}
+
+// The bone slots as the job gives them: 1, 2 or 4 bytes each.
+template <Kernel kKernel>
+void run_kernel(const SkinningJob& job, int64_t begin, int64_t end) {
+  if (job.bones_u8) return run_kernel_idx<kKernel, uint8_t>(job, begin, end);
+  if (job.bones_u16) return run_kernel_idx<kKernel, uint16_t>(job, begin, end);
+  run_kernel_idx<kKernel, int32_t>(job, begin, end);
 }
 
 // Each vertex's map as a row-major 3x4 (for inverting the skinning: the

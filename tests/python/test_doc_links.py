@@ -12,9 +12,6 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
-# Pages that other work in progress adds; a link to one of them is accepted
-# while it is absent. Once a page exists it is checked like any other.
-PENDING = {"docs/performance.md"}
 
 _FENCE = re.compile(r"^(```|~~~)")
 _CODE_SPAN = re.compile(r"`+[^`]*`+")
@@ -75,13 +72,12 @@ def broken_links(path):
         where = "%s:%d: %s" % (path.relative_to(ROOT), number, target)
         linked = (path.parent / file_part).resolve() if file_part else path
         try:
-            name = linked.relative_to(ROOT).as_posix()
+            linked.relative_to(ROOT)
         except ValueError:
             problems.append(where + " (outside the repository)")
             continue
         if not linked.exists():
-            if name not in PENDING:
-                problems.append(where + " (no such file)")
+            problems.append(where + " (no such file)")
             continue
         if fragment and linked.suffix == ".md" and fragment not in anchors(linked):
             problems.append(where + " (no heading with that anchor)")
@@ -106,7 +102,7 @@ def test_the_checker_finds_broken_links(tmp_path, monkeypatch):
         "```\n[fenced](missing.md)\n```\n"
         "# Top\n"
         "[missing](docs/b.md) [bad anchor](docs/a.md#nope) [outside](../x.md)\n"
-        "![image](docs/missing.png) [pending](docs/performance.md)\n",
+        "![image](docs/missing.png)\n",
         encoding="utf-8")
     problems = broken_links(page)
     assert [p.split(": ", 1)[1] for p in problems] == [

@@ -25,6 +25,7 @@ struct BindDesc {
   SparseInfluences influences;            // bone indices in [0, #B)
   int32_t max_influences = 0;             // <= 0: keep all
   bool smooth_pruning = false;            // see pack_influences
+  int32_t threads = 0;                    // for packing; <= 0: default_thread_count()
 };
 
 // How DQS treats bone scale (see skinning.hpp): kTwoPhase is Kavan's linear
@@ -99,6 +100,10 @@ class BoundSkin {
   std::vector<glm::dmat4> bind_;          // #B
   std::vector<glm::dmat4> inverse_bind_;  // #B
   PackedInfluences influences_;        // palette slot #B is the identity
+  // influences_.bones narrowed, when the palette (#B + 1 slots) fits: what
+  // the per-frame kernels read (a quarter or half of the bytes).
+  std::vector<uint8_t, UninitializedAllocator<uint8_t>> bones_u8_;
+  std::vector<uint16_t, UninitializedAllocator<uint16_t>> bones_u16_;
   // Per-frame scratch, #B+1 each (see SkinningJob for their spaces).
   std::vector<ColumnAffine> lbs_palette_;
   std::vector<DualQuatf> dq_palette_;
