@@ -64,15 +64,15 @@ void require(bool condition, const char* message) {
 // What skinkit_skin_deform and skinkit_skin_vertex_matrices share: the pose,
 // the spaces, the DQS scale rule and the process-wide run settings.
 skinkit::DeformDesc frame_desc(int32_t method, int32_t num_bones, const double* pose_matrices,
-                               const double* object_to_skeleton,
-                               const double* skeleton_to_object, uint32_t flags) {
+                               const double* object_to_armature,
+                               const double* armature_to_object, uint32_t flags) {
   skinkit::DeformDesc desc;
   desc.method = static_cast<skinkit::Method>(method);
   desc.num_bones = num_bones;
   desc.pose_matrices = pose_matrices;
-  desc.object_to_skeleton = object_to_skeleton;
-  desc.skeleton_to_object = skeleton_to_object;
-  desc.dqs_scale = (flags & SKINKIT_DQS_SCALE_PIVOT) ? skinkit::DqsScale::kPivot
+  desc.object_to_armature = object_to_armature;
+  desc.armature_to_object = armature_to_object;
+  desc.dqs_scale = (flags & SKINKIT_DEFORM_DQS_SCALE_PIVOT) ? skinkit::DqsScale::kPivot
                                                      : skinkit::DqsScale::kTwoPhase;
   desc.threads = g_threads.load();
   desc.isa = g_isa.load();
@@ -175,18 +175,18 @@ int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_vertices, int32
 }
 
 int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
-                            const double* pose_matrices, const double* object_to_skeleton,
-                            const double* skeleton_to_object, const float* rest_positions,
+                            const double* pose_matrices, const double* object_to_armature,
+                            const double* armature_to_object, const float* rest_positions,
                             uint32_t flags, float* out_positions, float* out_normals,
                             const float* rest_tangents, float* out_tangents) {
   return guarded([&] {
     require(skin != nullptr, "skin: null handle");
-    require((flags & ~static_cast<uint32_t>(SKINKIT_OUTPUT_OFFSETS | SKINKIT_DQS_SCALE_PIVOT)) == 0,
+    require((flags & ~static_cast<uint32_t>(SKINKIT_DEFORM_OUTPUT_OFFSETS | SKINKIT_DEFORM_DQS_SCALE_PIVOT)) == 0,
             "flags: unknown bits");
-    skinkit::DeformDesc desc = frame_desc(method, num_bones, pose_matrices, object_to_skeleton,
-                                          skeleton_to_object, flags);
+    skinkit::DeformDesc desc = frame_desc(method, num_bones, pose_matrices, object_to_armature,
+                                          armature_to_object, flags);
     desc.rest_positions = rest_positions;
-    desc.output_offsets = (flags & SKINKIT_OUTPUT_OFFSETS) != 0;
+    desc.output_offsets = (flags & SKINKIT_DEFORM_OUTPUT_OFFSETS) != 0;
     desc.out_positions = out_positions;
     desc.out_normals = out_normals;
     desc.rest_tangents = rest_tangents;
@@ -226,31 +226,35 @@ int32_t skinkit_auto_weights(int32_t num_vertices, const float* positions, int32
 }
 
 int32_t skinkit_skin_vertex_matrices(skinkit_skin* skin, int32_t method, int32_t num_bones,
-                                     const double* pose_matrices, const double* object_to_skeleton,
-                                     const double* skeleton_to_object, uint32_t flags,
+                                     const double* pose_matrices, const double* object_to_armature,
+                                     const double* armature_to_object, uint32_t flags,
                                      float* out_matrices) {
   return guarded([&] {
     require(skin != nullptr, "skin: null handle");
-    require((flags & ~static_cast<uint32_t>(SKINKIT_DQS_SCALE_PIVOT)) == 0, "flags: unknown bits");
+    require((flags & ~static_cast<uint32_t>(SKINKIT_DEFORM_DQS_SCALE_PIVOT)) == 0, "flags: unknown bits");
     require(skin->skin.num_vertices() == 0 || out_matrices != nullptr,
             "out_matrices: null pointer");
-    skinkit::DeformDesc desc = frame_desc(method, num_bones, pose_matrices, object_to_skeleton,
-                                          skeleton_to_object, flags);
+    skinkit::DeformDesc desc = frame_desc(method, num_bones, pose_matrices, object_to_armature,
+                                          armature_to_object, flags);
     desc.out_matrices = out_matrices;
     skin->skin.deform(desc);
   });
 }
 
 int32_t skinkit_apply_deltas(int32_t count, int32_t num_vertices, const float* deltas,
-                             const float* weights, const float* base, float* out) {
+                             const float* weights, const float* base, float* out_positions) {
   return guarded([&] {
-    require(count >= 0 && num_vertices >= 0, "deltas: negative count");
+    require(count >= 0, "count: negative");
+    require(num_vertices >= 0, "num_vertices: negative");
     if (num_vertices == 0) return;
-    require(base && out && (count == 0 || (deltas && weights)), "deltas: null pointer");
+    require(base != nullptr, "base: null pointer");
+    require(out_positions != nullptr, "out_positions: null pointer");
+    require(count == 0 || deltas != nullptr, "deltas: null pointer");
+    require(count == 0 || weights != nullptr, "weights: null pointer");
     for (int32_t c = 0; c < count; ++c)
       require(std::isfinite(weights[c]), "weights: not finite");
-    skinkit::apply_deltas(count, 3 * static_cast<int64_t>(num_vertices), deltas, weights, base, out,
-                          g_threads.load());
+    skinkit::apply_deltas(count, 3 * static_cast<int64_t>(num_vertices), deltas, weights, base,
+                          out_positions, g_threads.load());
   });
 }
 
@@ -275,37 +279,41 @@ int32_t skinkit_runtime_info(int32_t* isa, int32_t* threads) {
 }
 
 int32_t skinkit_local_to_model(int32_t num_bones, const int32_t* parents, const double* local,
-                               double* out_model) {
+                               double* out_armature) {
   return guarded([&] {
-    require(num_bones >= 0, "parents: negative bone count");
+    require(num_bones >= 0, "num_bones: negative");
     if (num_bones == 0) return;
-    require(parents && local && out_model, "local_to_model: null pointer");
+    require(parents != nullptr, "parents: null pointer");
+    require(local != nullptr, "local: null pointer");
+    require(out_armature != nullptr, "out_armature: null pointer");
     skinkit::validate_parents(parents, num_bones);
     std::vector<int32_t> p(parents, parents + num_bones);
     std::vector<glm::dmat4> l(num_bones), m(num_bones);
     for (size_t i = 0; i < p.size(); ++i) l[i] = skinkit::load_row_major(local + 16 * i);
     skinkit::local_to_model(p, l.data(), m.data());
-    for (size_t i = 0; i < p.size(); ++i) skinkit::store_row_major(m[i], out_model + 16 * i);
+    for (size_t i = 0; i < p.size(); ++i) skinkit::store_row_major(m[i], out_armature + 16 * i);
   });
 }
 
-int32_t skinkit_skinning_matrices(int32_t num_bones, const double* pose_model,
-                                  const double* rest_model, double* out) {
+int32_t skinkit_skinning_matrices(int32_t num_bones, const double* pose_armature,
+                                  const double* rest_armature, double* out_matrices) {
   return guarded([&] {
-    require(num_bones >= 0, "rest_matrices: negative bone count");
+    require(num_bones >= 0, "num_bones: negative");
     if (num_bones == 0) return;
-    require(pose_model && rest_model && out, "skinning_matrices: null pointer");
+    require(pose_armature != nullptr, "pose_armature: null pointer");
+    require(rest_armature != nullptr, "rest_armature: null pointer");
+    require(out_matrices != nullptr, "out_matrices: null pointer");
     std::vector<glm::dmat4> pose(num_bones), inv(num_bones), s(num_bones);
     for (size_t i = 0; i < size_t(num_bones); ++i) {
-      pose[i] = skinkit::load_row_major(pose_model + 16 * i);
-      const glm::dmat4 rest = skinkit::load_row_major(rest_model + 16 * i);
+      pose[i] = skinkit::load_row_major(pose_armature + 16 * i);
+      const glm::dmat4 rest = skinkit::load_row_major(rest_armature + 16 * i);
       if (!skinkit::is_invertible(rest))
         throw skinkit::InvalidArgument("rest_matrices[" + std::to_string(i) +
                                        "] is singular or not finite");
       inv[i] = glm::inverse(rest);
     }
     skinkit::skinning_matrices(num_bones, pose.data(), inv.data(), s.data());
-    for (size_t i = 0; i < size_t(num_bones); ++i) skinkit::store_row_major(s[i], out + 16 * i);
+    for (size_t i = 0; i < size_t(num_bones); ++i) skinkit::store_row_major(s[i], out_matrices + 16 * i);
   });
 }
 

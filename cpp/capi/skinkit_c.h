@@ -54,12 +54,15 @@ enum skinkit_bind_flags {
 
 enum skinkit_deform_flags {
   /* Write deformed - rest into out_positions instead of deformed positions. */
-  SKINKIT_OUTPUT_OFFSETS = 1u,
+  SKINKIT_DEFORM_OUTPUT_OFFSETS = 1u,
   /* DQS/BLEND with scaled bones: take each bone's scale about the vertex
    * (Blender 4.0+'s Preserve Volume) instead of the linear phase before the
    * rigid blend (Kavan et al.; Blender 3.x). */
-  SKINKIT_DQS_SCALE_PIVOT = 2u
+  SKINKIT_DEFORM_DQS_SCALE_PIVOT = 2u
 };
+/* The names before every flag carried its enum's prefix (same values). */
+#define SKINKIT_OUTPUT_OFFSETS SKINKIT_DEFORM_OUTPUT_OFFSETS
+#define SKINKIT_DQS_SCALE_PIVOT SKINKIT_DEFORM_DQS_SCALE_PIVOT
 
 typedef struct skinkit_skin skinkit_skin;
 
@@ -73,7 +76,7 @@ SKINKIT_API const char* skinkit_last_error(void);
  * rest_positions: #V by 3 float, mesh object space (rest shape).
  * rest_normals:   #V by 3 float or NULL (then out_normals is unavailable).
  * bind_matrices:  #B row-major 4x4 double, each bone's rest matrix in
- *                 skeleton (armature) space.
+ *                 armature space.
  * influence_offsets: #V+1 int32 (CSR): offsets[0] = 0, non-decreasing (all
  *                 checked before an entry is read); influence_bones /
  *                 influence_weights: offsets[V] entries each, not NULL when
@@ -124,9 +127,9 @@ SKINKIT_API int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_ver
                                       int32_t* pruned_vertices, int32_t* rest_vertices);
 
 /* Deforms one frame. Allocation-free.
- * pose_matrices: #B row-major 4x4 double, posed bone matrices in skeleton space
+ * pose_matrices: #B row-major 4x4 double, posed bone matrices in armature space
  *                (Blender: pose_bone.matrix).
- * object_to_skeleton, skeleton_to_object: row-major 4x4 double or NULL for
+ * object_to_armature, armature_to_object: row-major 4x4 double or NULL for
  *                identity (Blender: armature.matrix_world^-1 @ mesh.matrix_world
  *                and its inverse).
  * rest_positions: #V by 3 float or NULL: this frame's undeformed shape (for
@@ -145,8 +148,8 @@ SKINKIT_API int32_t skinkit_skin_info(const skinkit_skin* skin, int32_t* num_ver
  * Not thread-safe for concurrent calls on the same handle. */
 SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bones,
                                         const double* pose_matrices,
-                                        const double* object_to_skeleton,
-                                        const double* skeleton_to_object,
+                                        const double* object_to_armature,
+                                        const double* armature_to_object,
                                         const float* rest_positions, uint32_t flags,
                                         float* out_positions, float* out_normals,
                                         const float* rest_tangents, float* out_tangents);
@@ -172,18 +175,20 @@ SKINKIT_API int32_t skinkit_auto_weights(int32_t num_vertices, const float* posi
 /* Each vertex's map for this pose (what skinkit_skin_deform applies to its
  * rest position), as #V by 12 floats, row-major 3x4 (rest object space ->
  * deformed object space). Same arguments as skinkit_skin_deform; flags may
- * hold SKINKIT_DQS_SCALE_PIVOT. For inverting the skinning (correctives). */
+ * hold SKINKIT_DEFORM_DQS_SCALE_PIVOT. For inverting the skinning (correctives). */
 SKINKIT_API int32_t skinkit_skin_vertex_matrices(skinkit_skin* skin, int32_t method,
                                                  int32_t num_bones, const double* pose_matrices,
-                                                 const double* object_to_skeleton,
-                                                 const double* skeleton_to_object,
+                                                 const double* object_to_armature,
+                                                 const double* armature_to_object,
                                                  uint32_t flags, float* out_matrices);
 
-/* out = base + sum_c weights[c] * deltas[c]: count deltas of num_vertices by
- * 3 floats each, contiguous (C by V by 3); base and out V by 3 (may be the
- * same buffer). The correctives' bind-space offsets, per frame. */
+/* out_positions = base + sum_c weights[c] * deltas[c]: count deltas of
+ * num_vertices by 3 floats each, contiguous (C by V by 3); base and
+ * out_positions V by 3 (may be the same buffer). The correctives'
+ * bind-space offsets, per frame. */
 SKINKIT_API int32_t skinkit_apply_deltas(int32_t count, int32_t num_vertices, const float* deltas,
-                                         const float* weights, const float* base, float* out);
+                                         const float* weights, const float* base,
+                                         float* out_positions);
 
 /* Threads for deform (<= 0: all cores, or the SKINKIT_THREADS environment
  * variable; at most 256, larger requests are taken as 256) and instruction set (-1: the best this CPU has; 0 scalar
@@ -193,14 +198,16 @@ SKINKIT_API int32_t skinkit_configure(int32_t threads, int32_t isa);
 /* The instruction set and thread count deform uses now; either may be NULL. */
 SKINKIT_API int32_t skinkit_runtime_info(int32_t* isa, int32_t* threads);
 
-/* model[i] = model[parents[i]] * local[i]; parents[i] in [-1, i).
- * local, out_model: #B row-major 4x4 double (may not alias). */
+/* out_armature[i] = out_armature[parents[i]] * local[i]; parents[i] in [-1, i)
+ * ("model" in the name is armature space).
+ * local, out_armature: #B row-major 4x4 double (may not alias). */
 SKINKIT_API int32_t skinkit_local_to_model(int32_t num_bones, const int32_t* parents,
-                                           const double* local, double* out_model);
+                                           const double* local, double* out_armature);
 
-/* out[i] = pose_model[i] * inverse(rest_model[i]); all #B row-major 4x4 double. */
-SKINKIT_API int32_t skinkit_skinning_matrices(int32_t num_bones, const double* pose_model,
-                                              const double* rest_model, double* out);
+/* out_matrices[i] = pose_armature[i] * inverse(rest_armature[i]); all #B
+ * row-major 4x4 double, armature space. */
+SKINKIT_API int32_t skinkit_skinning_matrices(int32_t num_bones, const double* pose_armature,
+                                              const double* rest_armature, double* out_matrices);
 
 #ifdef __cplusplus
 }

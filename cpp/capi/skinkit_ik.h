@@ -4,7 +4,7 @@
  *
  * Batched: each call solves `count` independent chains (or joints); every
  * array holds `count` entries of its stated size, flat and C-contiguous.
- * Positions and directions are model space (Blender: armature space),
+ * Positions and directions are armature space (Blender: armature space),
  * doubles; quaternions are 4 doubles w, x, y, z (unit, w >= 0 on output).
  * All inputs are checked before anything is written: on an error status no
  * output has changed, and skinkit_last_error() names the argument and the
@@ -45,7 +45,7 @@ typedef struct skinkit_two_bone_ik_params {
  * params:         count entries or NULL (then soften 0, max_stretch 1,
  *                 weight 1, twist 0 for all).
  * out_mid, out_end: count by 3, required: the solved joint positions.
- * out_root_rotation, out_mid_rotation: count by 4 or NULL: model-space delta
+ * out_root_rotation, out_mid_rotation: count by 4 or NULL: armature-space delta
  *                 rotations of the upper and lower bones (the lower's
  *                 includes the upper's): mid' - root = stretch *
  *                 R_root (mid - root), end' - mid' = stretch * R_mid (end - mid).
@@ -65,7 +65,7 @@ SKINKIT_API int32_t skinkit_two_bone_ik(int32_t count, const double* root, const
  * the joint->target axis so that the up axis comes as close to the pole as
  * it can.
  * joint:          count by 3, joint positions.
- * joint_rotation: count by 4 or NULL (identity): the joints' model-space
+ * joint_rotation: count by 4 or NULL (identity): the joints' armature-space
  *                 rotations (unit within 1e-3; normalized).
  * target:         count by 3.
  * forward, up:    count by 3, axes in joint local space (Blender bones point
@@ -76,7 +76,7 @@ SKINKIT_API int32_t skinkit_two_bone_ik(int32_t count, const double* root, const
  * offset:         count by 3 or NULL (zero): the forward ray's origin in
  *                 joint local space.
  * weight:         count or NULL (1): [0, 1], slerp from no correction.
- * out_rotation:   count by 4, required: the model-space correction q; the
+ * out_rotation:   count by 4, required: the armature-space correction q; the
  *                 aimed joint's rotation is q * joint_rotation.
  * out_reached:    count or NULL: 1 where the ray (at weight 1) passes through
  *                 the target; 0 for a target on the joint or too near the

@@ -199,8 +199,8 @@ void BoundSkin::deform(const DeformDesc& desc) {
     isa = static_cast<Isa>(desc.isa);
   }
 
-  const glm::dmat4 pre = load_space(desc.object_to_skeleton, "object_to_skeleton");
-  const glm::dmat4 post = load_space(desc.skeleton_to_object, "skeleton_to_object");
+  const glm::dmat4 pre = load_space(desc.object_to_armature, "object_to_armature");
+  const glm::dmat4 post = load_space(desc.armature_to_object, "armature_to_object");
   const bool fold = is_rigid_pair(pre, post);
   const bool needs_dq = desc.method != Method::kLBS;
   bool any_scale = false;

@@ -151,7 +151,7 @@ const char* TwoBoneIKJob::validate() const noexcept {
 void TwoBoneIKJob::run() const {
   double l1, l2;
   if (const char* message = check_two_bone(*this, &l1, &l2)) throw InvalidArgument(message);
-  const dvec3 upper = mid - root, lower = end - mid;  // input bones, model space
+  const dvec3 upper = mid - root, lower = end - mid;  // input bones, armature space
   const double chain = l1 + l2;
   const dvec3 e1 = upper / l1, e2 = lower / l2;
 
@@ -319,7 +319,7 @@ void AimJob::run() const {
   const dvec3 aim_m = v / dist;
 
   // Frames: (aim, up made perpendicular) in local space to (target direction,
-  // pole made perpendicular) in model space; fallbacks keep the input roll.
+  // pole made perpendicular) in armature space; fallbacks keep the input roll.
   dvec3 second_l;
   bool uses_up = normalized_if_above(perpendicular_part(up_l, aim_l), 1e-9, &second_l);
   if (!uses_up) second_l = glm::normalize(perpendicular_part(f, aim_l));

@@ -42,13 +42,13 @@ void validate_parents(const int32_t* parents, int32_t num_bones) {
 }
 
 void Skeleton::validate() const {
-  if (rest_model.size() != parents.size())
+  if (rest_armature.size() != parents.size())
     throw InvalidArgument("rest_matrices: expected one per bone (" +
                           std::to_string(parents.size()) + "), got " +
-                          std::to_string(rest_model.size()));
+                          std::to_string(rest_armature.size()));
   validate_parents(parents.data(), num_bones());
   for (size_t i = 0; i < parents.size(); ++i) {
-    if (!is_invertible(rest_model[i]))
+    if (!is_invertible(rest_armature[i]))
       throw InvalidArgument("rest_matrices[" + std::to_string(i) +
                             "] is singular or not finite (zero-length bone?)");
   }
@@ -60,9 +60,9 @@ void local_to_model(const std::vector<int32_t>& parents, const glm::dmat4* local
     model[i] = parents[i] < 0 ? local[i] : model[parents[i]] * local[i];
 }
 
-void skinning_matrices(int32_t num_bones, const glm::dmat4* pose_model,
+void skinning_matrices(int32_t num_bones, const glm::dmat4* pose_armature,
                        const glm::dmat4* inverse_rest, glm::dmat4* out) {
-  for (int32_t i = 0; i < num_bones; ++i) out[i] = pose_model[i] * inverse_rest[i];
+  for (int32_t i = 0; i < num_bones; ++i) out[i] = pose_armature[i] * inverse_rest[i];
 }
 
 }  // namespace skinkit

@@ -98,7 +98,7 @@ TEST(Concurrency, DeformOnOneTwoAndFourThreadsGivesTheSameBits) {
   const Scene s(700, 100);  // 70000 vertices: 4 chunks of the pool (16384 each at least)
   skinkit_skin* skin = s.bind_skin();
   for (int32_t method : kMethods)
-    for (uint32_t flags : {0u, uint32_t(SKINKIT_DQS_SCALE_PIVOT)}) {
+    for (uint32_t flags : {0u, uint32_t(SKINKIT_DEFORM_DQS_SCALE_PIVOT)}) {
       ASSERT_EQ(skinkit_configure(1, -1), SKINKIT_OK);
       const Frame one = deform(skin, s, method, flags);
       for (int32_t threads : {2, 4})
@@ -155,7 +155,7 @@ TEST(Concurrency, DistinctHandlesDeformFromSeveralThreadsAtOnce) {
     skinkit_skin* b = small.bind_skin();
     for (int32_t method : kMethods) {
       want_big.push_back(deform(a, big, method, 0));
-      want_small.push_back(deform(b, small, method, SKINKIT_DQS_SCALE_PIVOT));
+      want_small.push_back(deform(b, small, method, SKINKIT_DEFORM_DQS_SCALE_PIVOT));
     }
     skinkit_skin_destroy(a);
     skinkit_skin_destroy(b);
@@ -174,7 +174,7 @@ TEST(Concurrency, DistinctHandlesDeformFromSeveralThreadsAtOnce) {
           if (skinkit_skin_deform(a, kMethods[i], 2, big.pose.data(), nullptr, nullptr, nullptr, 0,
                                   p.data(), n.data(), nullptr, nullptr) != SKINKIT_OK ||
               skinkit_skin_deform(b, kMethods[i], 2, small.pose.data(), nullptr, nullptr, nullptr,
-                                  SKINKIT_DQS_SCALE_PIVOT, q.data(), nullptr, nullptr,
+                                  SKINKIT_DEFORM_DQS_SCALE_PIVOT, q.data(), nullptr, nullptr,
                                   nullptr) != SKINKIT_OK)
             ++failures;
           if (p != want_big[i].p || n != want_big[i].n || q != want_small[i].p) ++mismatches;

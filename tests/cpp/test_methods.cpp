@@ -121,8 +121,8 @@ Out run(BoundSkin& skin, const Scene& s, Method m, DqsScale mode, const glm::dma
   d.dqs_scale = mode;
   d.num_bones = kBones;
   d.pose_matrices = pose.data();
-  d.object_to_skeleton = pre16;
-  d.skeleton_to_object = post16;
+  d.object_to_armature = pre16;
+  d.armature_to_object = post16;
   d.out_positions = o.p.data();
   d.out_normals = o.n.data();
   d.rest_tangents = s.tangents.data();
@@ -525,8 +525,8 @@ TEST(Methods, BoneSlotWidthDoesNotChangeBits) {
               dd.dqs_scale = mode;
               dd.num_bones = nb;
               dd.pose_matrices = pose_rm.data();
-              dd.object_to_skeleton = pre16;
-              dd.skeleton_to_object = post16;
+              dd.object_to_armature = pre16;
+              dd.armature_to_object = post16;
               dd.out_positions = b.p.data();
               dd.out_normals = b.n.data();
               dd.rest_tangents = s.tangents.data();

@@ -47,11 +47,11 @@ TEST(Skeleton, RowMajorRoundTripAndLayout) {
 TEST(Skeleton, ValidateRejectsBadParentsAndSingularRest) {
   Skeleton s;
   s.parents = {-1, 2, 0};
-  s.rest_model.assign(3, glm::dmat4(1.0));
+  s.rest_armature.assign(3, glm::dmat4(1.0));
   EXPECT_THROW(s.validate(), InvalidArgument);
   s.parents = {-1, 0, 1};
   EXPECT_NO_THROW(s.validate());
-  s.rest_model[1] = glm::dmat4(0.0);
+  s.rest_armature[1] = glm::dmat4(0.0);
   EXPECT_THROW(s.validate(), InvalidArgument);
 }
 

@@ -54,8 +54,8 @@ Frame deform(BoundSkin& skin, Method m, const std::vector<glm::dmat4>& pose,
   d.method = m;
   d.num_bones = int32_t(pose.size());
   d.pose_matrices = pose_rm.data();
-  d.object_to_skeleton = pre ? pre16 : nullptr;
-  d.skeleton_to_object = post ? post16 : nullptr;
+  d.object_to_armature = pre ? pre16 : nullptr;
+  d.armature_to_object = post ? post16 : nullptr;
   d.out_positions = f.positions.data();
   d.out_normals = skin.has_normals() ? f.normals.data() : nullptr;
   skin.deform(d);

@@ -467,7 +467,9 @@ def run(farm):
     for f in files:
         assert filecmp.cmp(os.path.join(ref, "mdd", f + ".mdd"),
                            os.path.join(out_mdd, f + ".mdd"), shallow=False), f
-    assert sorted(os.listdir(out_mdd)) == sorted(f + ".mdd" for f in files), os.listdir(out_mdd)
+    # Subdivided: beside each cache, the refined mesh that plays it.
+    assert sorted(os.listdir(out_mdd)) == sorted(
+        [f + ".mdd" for f in files] + [f + ".subdivided.blend" for f in files]), os.listdir(out_mdd)
     say("MDD job completed after the requeue, caches identical to one process")
 
 

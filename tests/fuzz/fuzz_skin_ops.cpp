@@ -92,7 +92,7 @@ Frame make_frame(FuzzedDataProvider& in, const Target& t, bool for_matrices) {
     f.flags |= 1u << in.ConsumeIntegralInRange(2, 31);
     v.defect();
   }
-  if (for_matrices && (f.flags & SKINKIT_OUTPUT_OFFSETS)) v.defect();  // not a matrices flag
+  if (for_matrices && (f.flags & SKINKIT_DEFORM_OUTPUT_OFFSETS)) v.defect();  // not a matrices flag
 
   // Bone count: a wrong one is refused before pose_matrices is read.
   f.num_bones = m.nb;
@@ -279,7 +279,7 @@ void op_deform(FuzzedDataProvider& in, Target& t, bool& failed) {
     check_unit_or_zero(out.tangents);
   }
   const float* rest = f.rest_null ? m.positions.data() : f.rest.get();
-  const bool offsets = (f.flags & SKINKIT_OUTPUT_OFFSETS) != 0;
+  const bool offsets = (f.flags & SKINKIT_DEFORM_OUTPUT_OFFSETS) != 0;
 
   // The bind pose is the rest shape: for LBS always, for the others where
   // the bones carry no scale (a scaled bone's scale is blended apart from
@@ -296,7 +296,7 @@ void op_deform(FuzzedDataProvider& in, Target& t, bool& failed) {
   // OUTPUT_OFFSETS: the deformed shape minus this frame's rest shape.
   if (offsets) {
     Outputs full(n3);
-    FUZZ_CHECK(deform(t.skin, f, f.flags & ~uint32_t(SKINKIT_OUTPUT_OFFSETS), full) == SKINKIT_OK);
+    FUZZ_CHECK(deform(t.skin, f, f.flags & ~uint32_t(SKINKIT_DEFORM_OUTPUT_OFFSETS), full) == SKINKIT_OK);
     const double tol = 1e-5 * (scale + fuzz::max_abs(full.positions.get(), n3));
     for (size_t i = 0; i < n3; ++i)
       FUZZ_CHECK(std::fabs(out.positions[i] - (double(full.positions[i]) - rest[i])) <= tol);

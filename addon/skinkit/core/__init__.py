@@ -22,9 +22,8 @@ from .auto_weights import auto_weights
 from .ik import aim, two_bone_ik
 
 __all__ = ["Skin", "METHODS", "DQS_SCALE_MODES", "deform", "clear_cache", "lbs", "dqs", "blend",
-           "cor",
-           "cor_centers", "auto_weights", "two_bone_ik", "aim", "local_to_model", "skinning_matrices", "configure",
-           "runtime_info"]
+           "cor", "cor_centers", "auto_weights", "two_bone_ik", "aim", "local_to_armature",
+           "local_to_model", "skinning_matrices", "configure", "runtime_info"]
 
 
 def deform(method, rest_positions, skinning_matrices, bone_indices, bone_weights,
@@ -244,9 +243,10 @@ def runtime_info():
     return {"isa": native.ISA_NAMES.get(isa.value, "?"), "threads": threads.value}
 
 
-def local_to_model(parents, local_matrices):
-    """(B,4,4) model-space matrices from (B,4,4) parent-relative ones.
-    parents: (B,) ints, -1 for a root, otherwise parents[i] < i."""
+def local_to_armature(parents, local_matrices):
+    """(B,4,4) armature-space matrices from (B,4,4) parent-relative ones.
+    parents: (B,) ints, -1 for a root, otherwise parents[i] < i. (The C ABI
+    calls it skinkit_local_to_model: "model" there is armature space.)"""
     local = as_matrices(local_matrices, "local_matrices")
     p = as_int32(parents, "parents", (local.shape[0],))
     out = np.empty_like(local)
@@ -255,8 +255,11 @@ def local_to_model(parents, local_matrices):
     return out
 
 
+local_to_model = local_to_armature  # its name before armature space had one name
+
+
 def skinning_matrices(pose_matrices, rest_matrices):
-    """(B,4,4) pose_matrices[i] @ inverse(rest_matrices[i]), both model space."""
+    """(B,4,4) pose_matrices[i] @ inverse(rest_matrices[i]), both armature space."""
     pose = as_matrices(pose_matrices, "pose_matrices")
     rest = as_matrices(rest_matrices, "rest_matrices", pose.shape[0])
     out = np.empty_like(pose)

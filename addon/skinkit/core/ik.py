@@ -6,7 +6,7 @@ stretch, FK/IK weight) and aim. No bpy.
     new_mid, new_end = ik.two_bone_ik(hip, knee, ankle, foot_target, knee_pole, soften=0.1)
 
 Conventions:
-- every position and direction is in one model space (Blender: the
+- every position and direction is in one armature space (Blender: the
   armature's object space, where pose_bone.head and pose_bone.matrix live);
 - quaternions are (w, x, y, z), unit, with w >= 0;
 - Blender bones point along their local +Y axis (aim's default forward) and
@@ -120,7 +120,7 @@ def two_bone_ik(root, mid, end, target, pole, soften=0.0, max_stretch=1.0, weigh
         where the input limb is straight (it decides the bones' roll then).
 
     With full=True returns (new_mid, new_end, info), info holding
-    'root_rotation' and 'mid_rotation' ((N,4) w, x, y, z: model-space delta
+    'root_rotation' and 'mid_rotation' ((N,4) w, x, y, z: armature-space delta
     rotations of the upper and lower bones: new_mid - root = stretch *
     R_root (mid - root), new_end - new_mid = stretch * R_mid (end - mid);
     R_mid includes R_root), 'reached' ((N,) bool: the end is on the target,
@@ -166,23 +166,23 @@ def two_bone_ik(root, mid, end, target, pole, soften=0.0, max_stretch=1.0, weigh
 
 def aim(joint, target, forward=(0.0, 1.0, 0.0), up=(0.0, 0.0, 1.0), pole=(0.0, 0.0, 1.0),
         joint_rotation=None, offset=(0.0, 0.0, 0.0), weight=1.0):
-    """Aims joints at targets: returns the model-space rotation corrections q
+    """Aims joints at targets: returns the armature-space rotation corrections q
     ((N,4) or (4,), w, x, y, z) that turn each joint so that its forward
     axis, cast from its offset point, passes through its target, rolled about
     the joint->target axis so that its up axis comes as close to the pole as
     it can (with no offset and up perpendicular to forward: up lies in the
     plane of forward and pole, on the pole's side).
 
-    The aimed joint's model-space rotation is q * joint_rotation (quaternion
+    The aimed joint's armature-space rotation is q * joint_rotation (quaternion
     product); with joint_rotation None (identity) q is that rotation itself.
 
     joint: joint positions. target: target positions.
     forward, up: axes in the joint's local space (Blender bones: +Y along the
         bone, +Z its roll axis); any length > 0, not parallel.
-    pole: the wanted up direction in model space (a direction, not a
+    pole: the wanted up direction in armature space (a direction, not a
         position); zero, or parallel to joint->target, keeps the input roll.
     joint_rotation: None or (4,)/(N,4) w, x, y, z unit quaternions, the
-        joints' model-space rotations (Blender: pose_bone.matrix's rotation).
+        joints' armature-space rotations (Blender: pose_bone.matrix's rotation).
     offset: the forward ray's origin in joint local space (e.g. the eyes on
         a head joint).
     weight: scalar or (N,) in [0, 1]: the correction's angle is scaled

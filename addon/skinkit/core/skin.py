@@ -38,7 +38,7 @@ class Skin:
     with close() or a with-block (also released when garbage collected).
 
     rest_positions: (V,3) mesh object space. bind_matrices: (B,4,4) bone rest
-    matrices in skeleton (armature) space. Influences in CSR form:
+    matrices in armature space. Influences in CSR form:
     influence_offsets (V+1,), influence_bones and influence_weights (nnz,).
     max_influences: keep the K heaviest per vertex (0 keeps all).
     smooth_pruning: where a vertex has more than K influences, subtract the
@@ -136,15 +136,15 @@ class Skin:
         if self._handle is None:
             raise ValueError("skin: already closed")
 
-    def deform(self, method, pose_matrices, object_to_skeleton=None, skeleton_to_object=None,
+    def deform(self, method, pose_matrices, object_to_armature=None, armature_to_object=None,
                normals=False, offsets=False, out=None, out_normals=None, rest_positions=None,
                rest_tangents=None, out_tangents=None, dqs_scale="two_phase"):
         """Deforms one frame.
 
         method: 'LBS', 'DQS', 'BLEND' (needs set_blend_factors) or 'COR'
         (needs compute_centers or set_centers).
-        pose_matrices: (B,4,4) posed bone matrices in skeleton space.
-        object_to_skeleton / skeleton_to_object: (4,4) or None (identity); for
+        pose_matrices: (B,4,4) posed bone matrices in armature space.
+        object_to_armature / armature_to_object: (4,4) or None (identity); for
         Blender, armature.matrix_world^-1 @ mesh.matrix_world and its inverse.
         rest_positions: (V,3) undeformed shape of this frame (e.g. after shape
         keys) to skin instead of the bound rest shape; offsets are then
@@ -161,8 +161,8 @@ class Skin:
         if dqs_scale not in DQS_SCALE_MODES:
             raise ValueError("dqs_scale: expected one of %s, got %r" % (DQS_SCALE_MODES, dqs_scale))
         pose = as_matrices(pose_matrices, "pose_matrices", self.num_bones)
-        pre = as_matrix(object_to_skeleton, "object_to_skeleton")
-        post = as_matrix(skeleton_to_object, "skeleton_to_object")
+        pre = as_matrix(object_to_armature, "object_to_armature")
+        post = as_matrix(armature_to_object, "armature_to_object")
         out = self._output(out, "out")
         n_out = None
         if normals:
@@ -187,16 +187,16 @@ class Skin:
         extra = ([n_out] if normals else []) + ([t_out] if tangents is not None else [])
         return tuple([out] + extra) if extra else out
 
-    def vertex_matrices(self, method, pose_matrices, object_to_skeleton=None,
-                        skeleton_to_object=None, dqs_scale="two_phase"):
+    def vertex_matrices(self, method, pose_matrices, object_to_armature=None,
+                        armature_to_object=None, dqs_scale="two_phase"):
         """(V,3,4) float32: the affine map each vertex's rest position goes
         through at this pose (rest object space -> deformed object space), for
         inverting the skinning."""
         self._require_open()
         code = method_code(method)
         pose = as_matrices(pose_matrices, "pose_matrices", self.num_bones)
-        pre = as_matrix(object_to_skeleton, "object_to_skeleton")
-        post = as_matrix(skeleton_to_object, "skeleton_to_object")
+        pre = as_matrix(object_to_armature, "object_to_armature")
+        post = as_matrix(armature_to_object, "armature_to_object")
         out = np.empty((self.num_vertices, 3, 4), dtype=np.float32)
         flags = native.DQS_SCALE_PIVOT if dqs_scale == "pivot" else 0
         native.check(self._lib.skinkit_skin_vertex_matrices(

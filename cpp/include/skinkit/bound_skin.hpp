@@ -21,7 +21,7 @@ struct BindDesc {
   const float* rest_positions = nullptr;  // #V by 3, object space of the mesh
   const float* rest_normals = nullptr;    // #V by 3 or null
   int32_t num_bones = 0;
-  const double* bind_matrices = nullptr;  // #B row-major 4x4, rest, skeleton (armature) space
+  const double* bind_matrices = nullptr;  // #B row-major 4x4, rest, armature space
   SparseInfluences influences;            // bone indices in [0, #B)
   int32_t max_influences = 0;             // <= 0: keep all
   bool smooth_pruning = false;            // see pack_influences
@@ -37,12 +37,12 @@ struct DeformDesc {
   Method method = Method::kLBS;
   DqsScale dqs_scale = DqsScale::kTwoPhase;  // DQS and BLEND
   int32_t num_bones = 0;                  // must equal the bound #B
-  const double* pose_matrices = nullptr;  // #B row-major 4x4, posed, skeleton space
-  // Row-major 4x4 maps between the mesh's object space and skeleton space;
-  // null means identity. Blender: object_to_skeleton = armature.matrix_world^-1
-  // * mesh.matrix_world, skeleton_to_object its inverse.
-  const double* object_to_skeleton = nullptr;
-  const double* skeleton_to_object = nullptr;
+  const double* pose_matrices = nullptr;  // #B row-major 4x4, posed, armature space
+  // Row-major 4x4 maps between the mesh's object space and armature space;
+  // null means identity. Blender: object_to_armature = armature.matrix_world^-1
+  // * mesh.matrix_world, armature_to_object its inverse.
+  const double* object_to_armature = nullptr;
+  const double* armature_to_object = nullptr;
   // #V by 3 or null: this frame's undeformed shape (Blender: the mesh after
   // its shape keys) to skin instead of the bound rest positions. Offsets are
   // then relative to it. Non-finite values propagate to the output.

@@ -28,7 +28,7 @@ DualQuatf dual_quaternion_from_rigid(const glm::dmat4& m);
 // 1e-5, or det(B) < 0), the posed bone frame is made orthonormal around its
 // Y axis (its length axis): rigid = that frame * rest^-1, and scale =
 // rest * (frame^-1 * pose) * rest^-1, a scale/shear about the bone's rest
-// head in skeleton space. Otherwise rigid = B and scale = identity.
+// head in armature space. Otherwise rigid = B and scale = identity.
 struct RigidScale {
   glm::dmat4 rigid;
   glm::dmat4 scale;

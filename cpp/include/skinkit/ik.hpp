@@ -7,7 +7,7 @@
 // precondition and run() refuses a job that fails it. Closed form, single
 // pass, no allocation, deterministic; double precision throughout.
 //
-// Spaces: "model space" is the skeleton's space (Blender: armature object
+// Spaces: "armature space" is the armature object's own space (Blender: armature object
 // space); "local" is a bone's own frame (Blender: bones point along local +Y).
 // Quaternions are glm::dquat (w, x, y, z); outputs have w >= 0.
 #pragma once
@@ -50,7 +50,7 @@ namespace skinkit {
 //    solved hinge axis made perpendicular to it (the smallest rotation), else
 //    a fixed perpendicular.
 struct TwoBoneIKJob {
-  // --- Inputs. Positions and directions in model space. ---
+  // --- Inputs. Positions and directions in armature space. ---
   glm::dvec3 root{0.0, 0.0, 0.0};  // start joint: head of the upper bone
   glm::dvec3 mid{0.0, 1.0, 0.0};   // middle joint: tail of upper, head of lower
   glm::dvec3 end{0.0, 2.0, 0.0};   // end joint: tail of the lower bone
@@ -73,9 +73,9 @@ struct TwoBoneIKJob {
   double weight = 1.0;
 
   // --- Outputs, caller-owned. out_mid and out_end are required. ---
-  glm::dvec3* out_mid = nullptr;  // solved mid joint, model space
-  glm::dvec3* out_end = nullptr;  // solved end joint, model space
-  // Model-space delta rotations of each bone: the solved upper bone is
+  glm::dvec3* out_mid = nullptr;  // solved mid joint, armature space
+  glm::dvec3* out_end = nullptr;  // solved end joint, armature space
+  // Armature-space delta rotations of each bone: the solved upper bone is
   // out_root_rotation applied to the input one about the root, (mid' - root)
   // = stretch * R_root (mid - root); the solved lower bone likewise,
   // (end' - mid') = stretch * R_mid (end - mid). R_mid includes R_root: the
@@ -114,17 +114,17 @@ struct TwoBoneIKJob {
 // input's up as it is, as nearly as it can.
 struct AimJob {
   // --- Inputs ---
-  glm::dvec3 joint{0.0, 0.0, 0.0};         // joint position, model space
-  glm::dquat joint_rotation{1.0, 0.0, 0.0, 0.0};  // joint's rotation, model space (unit)
-  glm::dvec3 target{0.0, 1.0, 0.0};        // model space
+  glm::dvec3 joint{0.0, 0.0, 0.0};         // joint position, armature space
+  glm::dquat joint_rotation{1.0, 0.0, 0.0, 0.0};  // joint's rotation, armature space (unit)
+  glm::dvec3 target{0.0, 1.0, 0.0};        // armature space
   glm::dvec3 forward{0.0, 1.0, 0.0};       // aim axis, joint local space (any length > 0)
   glm::dvec3 up{0.0, 0.0, 1.0};            // joint local space, not parallel to forward
-  glm::dvec3 pole{0.0, 0.0, 1.0};          // wanted up direction, model space
+  glm::dvec3 pole{0.0, 0.0, 1.0};          // wanted up direction, armature space
   glm::dvec3 offset{0.0, 0.0, 0.0};        // forward ray origin, joint local space
   double weight = 1.0;                      // [0, 1]
 
   // --- Outputs, caller-owned ---
-  // Required: model-space correction q; the aimed joint's model-space
+  // Required: armature-space correction q; the aimed joint's armature-space
   // rotation is q * joint_rotation. Weighted by slerp from identity.
   glm::dquat* out_rotation = nullptr;
   // Optional: the forward ray from the offset point (weight 1) passes through

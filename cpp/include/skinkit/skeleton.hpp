@@ -5,7 +5,7 @@
 //  - matrices cross the public API as row-major 4x4 doubles (numpy's (B,4,4)
 //    layout and Blender's Matrix[row][col]); they act on column vectors:
 //    p' = M * p;
-//  - "model space" is the space of the whole skeleton (Blender: armature
+//  - "armature space" is the space of the whole skeleton (Blender: armature
 //    object space); "local" is relative to the parent bone.
 #pragma once
 
@@ -26,7 +26,7 @@ void store_row_major(const glm::dmat4& m, double* m16);
 // after sorting.
 struct Skeleton {
   std::vector<int32_t> parents;      // #B
-  std::vector<glm::dmat4> rest_model;  // #B rest (bind) matrices, model space
+  std::vector<glm::dmat4> rest_armature;  // #B rest (bind) matrices, armature space
 
   int32_t num_bones() const { return static_cast<int32_t>(parents.size()); }
   // Throws InvalidArgument when parents are out of order or out of range,
@@ -43,10 +43,10 @@ void validate_parents(const int32_t* parents, int32_t num_bones);
 void local_to_model(const std::vector<int32_t>& parents, const glm::dmat4* local,
                     glm::dmat4* model);
 
-// Skinning (deformation) matrices: S[i] = pose_model[i] * inverse(rest_model[i]),
+// Skinning (deformation) matrices: S[i] = pose_armature[i] * inverse(rest_armature[i]),
 // the transform that carries a rest-pose point rigidly attached to bone i to
-// its posed position, both in model space. inverse_rest: #B.
-void skinning_matrices(int32_t num_bones, const glm::dmat4* pose_model,
+// its posed position, both in armature space. inverse_rest: #B.
+void skinning_matrices(int32_t num_bones, const glm::dmat4* pose_armature,
                        const glm::dmat4* inverse_rest, glm::dmat4* out);
 
 // True when every entry of the matrix is finite.

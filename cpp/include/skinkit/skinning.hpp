@@ -25,10 +25,10 @@
 //        palette in the same space as the quaternions.
 // BLEND: M_v = (1 - f_v) M_v(LBS) + f_v M_v(DQS), f_v in [0, 1] per vertex.
 //
-// "DQ space" is where quaternions are blended. When the mesh-to-skeleton map
+// "DQ space" is where quaternions are blended. When the mesh-to-armature map
 // is rigid, BoundSkin conjugates every bone's transform into object space, so
 // DQ space is object space and P is the identity; otherwise DQ space is the
-// skeleton space, S_k includes the object-to-skeleton map and P maps back.
+// armature space, S_k includes the object-to-armature map and P maps back.
 #pragma once
 
 #include <cstdint>

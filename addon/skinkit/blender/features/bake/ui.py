@@ -23,7 +23,8 @@ class SKINKIT_OT_bake(bpy.types.Operator):
     filepath: bpy.props.StringProperty(
         name="File", subtype='FILE_PATH', default="//{object}.pc2",
         description="Cache file; {object} is replaced by each object's name")
-    filter_glob: bpy.props.StringProperty(default="*.pc2;*.mdd", options={'HIDDEN'})
+    filter_glob: bpy.props.StringProperty(default="*.pc2;*.mdd", options={'HIDDEN'},
+                                          description="Which files the file browser shows")
     frame_start: bpy.props.IntProperty(name="Start", default=-1,
                                        description="First frame (-1: the scene's)")
     frame_end: bpy.props.IntProperty(name="End", default=-1,
@@ -207,8 +208,10 @@ class SKINKIT_OT_play_point_cache(bpy.types.Operator):
     bl_label = "Play Point Cache"
     bl_options = {'REGISTER', 'UNDO'}
 
-    filepath: bpy.props.StringProperty(name="File", subtype='FILE_PATH')
-    filter_glob: bpy.props.StringProperty(default="*.pc2;*.mdd", options={'HIDDEN'})
+    filepath: bpy.props.StringProperty(name="File", subtype='FILE_PATH',
+                                       description="The PC2 or MDD cache to play")
+    filter_glob: bpy.props.StringProperty(default="*.pc2;*.mdd", options={'HIDDEN'},
+                                          description="Which files the file browser shows")
     frame_start: bpy.props.IntProperty(
         name="First Baked Frame", default=1,
         description="The scene frame the cache's first sample was baked on")

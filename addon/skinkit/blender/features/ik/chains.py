@@ -140,7 +140,7 @@ def solve_chain(chain, arm):
         bend_axis=np.array(pose_up.col[0][:3]))
     new_mid = Vector(new_mid)
     stretch = float(np.asarray(info["stretch"]).reshape(-1)[0])
-    # The solver's model-space corrections: the upper bone turns about the
+    # The solver's armature-space corrections: the upper bone turns about the
     # root by R_root, the lower bone's direction by R_mid (which includes
     # R_root), each carrying the FK hinge onto the solved one, so the bones'
     # roll follows the bend plane smoothly. Stretch: uniform scale on both.
