@@ -39,6 +39,24 @@ def group_input_identifier(group, name):
     return socket.identifier if socket is not None else None
 
 
+def modifier_input(mod, identifier):
+    """The value a Geometry Nodes modifier gives its group input identifier
+    (5.1+: mod.properties.inputs.<identifier>.value; before: mod[identifier])."""
+    inputs = getattr(getattr(mod, "properties", None), "inputs", None)
+    if inputs is not None:
+        socket = getattr(inputs, identifier, None)
+        return getattr(socket, "value", None)
+    return mod.get(identifier)
+
+
+def set_modifier_input(mod, identifier, value):
+    inputs = getattr(getattr(mod, "properties", None), "inputs", None)
+    if inputs is not None:
+        getattr(inputs, identifier).value = value
+    else:
+        mod[identifier] = value
+
+
 def socket_of_type(sockets, name, socket_type):
     """The socket called name of socket_type among a node's inputs or
     outputs: 3.x keeps one socket per data type (all but one disabled), 4.x

@@ -202,13 +202,14 @@ def carrier_of(mod):
     if mod is None or not is_deformer_group(mod.node_group):
         return None
     key = compat.group_input_identifier(mod.node_group, CARRIER_SOCKET)
-    carrier = mod.get(key) if key else None
+    carrier = compat.modifier_input(mod, key) if key else None
     return carrier if isinstance(carrier, bpy.types.Object) and tagged(carrier, TAG_CARRIER) \
         else None
 
 
 def set_carrier(mod, carrier):
-    mod[compat.group_input_identifier(mod.node_group, CARRIER_SOCKET)] = carrier
+    compat.set_modifier_input(mod, compat.group_input_identifier(mod.node_group, CARRIER_SOCKET),
+                              carrier)
     # Setting the input by its ID property runs no update: assigning the
     # node group again makes Blender rebuild the modifier's relations, so it
     # reads the new carrier from the next evaluation on.
