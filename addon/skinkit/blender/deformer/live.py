@@ -348,8 +348,13 @@ def _deform(obj, cache, depsgraph, scene, structure, solved=None):
     if problem:
         raise UserError(problem)
     carrier = cache.carrier
-    if carrier is None or carrier.name not in bpy.data.objects or \
-            stack.carrier_of(stack.deformer_modifier(obj)) != carrier:
+    try:
+        present = carrier is not None and carrier.name in bpy.data.objects
+    except ReferenceError:  # deleted by a script since the last update
+        present = False
+    # Checked on frame changes too: Blender reports no depsgraph update for
+    # an edit that a frame_set evaluates.
+    if not present or stack.carrier_of(stack.deformer_modifier(obj)) != carrier:
         raise UserError("SkinKit's carrier of '%s' was deleted or replaced. Press Rebind."
                         % obj.name)
     arm_obj = s.armature
