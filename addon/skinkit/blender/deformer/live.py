@@ -225,8 +225,8 @@ def changed(obj, mesh_data):
     it). Forgets the cache when what it was built from may have changed, so
     the next update binds again from the current weights and rest shape."""
     cache = _caches.get(obj.name)
-    if cache is None:
-        return
+    if cache is None or obj.mode != 'OBJECT':
+        return  # in Edit, Weight Paint, Sculpt Mode: rebuilt on leaving it (update_object)
     if cache.failure is not None or cache.needs_check or cache.groups != _group_names(obj) \
             or _stack_problem(obj) or (mesh_data and fingerprint(obj) != cache.fingerprint):
         forget(obj)  # a failure is retried too: the edit may have mended it
