@@ -17,6 +17,7 @@ LAYERS = [
     "skinkit.blender.data",
     "skinkit.blender.compat",
     "skinkit.blender.errors",
+    "skinkit.blender.subpanel",
     "skinkit.core",
     "skinkit.native",
 ]

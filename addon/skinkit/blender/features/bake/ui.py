@@ -12,6 +12,7 @@ import time
 import bpy
 
 from ...errors import UserError
+from ...subpanel import SkinKitSubPanel
 from . import bake
 
 class SKINKIT_OT_bake(bpy.types.Operator):
@@ -235,14 +236,9 @@ class SKINKIT_OT_play_point_cache(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class SKINKIT_PT_bake(bpy.types.Panel):
+class SKINKIT_PT_bake(SkinKitSubPanel, bpy.types.Panel):
     bl_label = "Bake"
     bl_idname = "SKINKIT_PT_bake"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
-    bl_context = "modifier"
-    bl_parent_id = "SKINKIT_PT_skinning"
-    bl_options = {'DEFAULT_CLOSED'}
 
     @classmethod
     def poll(cls, context):

@@ -4,6 +4,7 @@
 import bpy
 
 from ... import compat
+from ...subpanel import SkinKitSubPanel
 from . import compare
 
 class SKINKIT_OT_compare_select(bpy.types.Operator):
@@ -58,19 +59,9 @@ class SKINKIT_OT_compare_show_heat(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class SKINKIT_PT_compare(bpy.types.Panel):
+class SKINKIT_PT_compare(SkinKitSubPanel, bpy.types.Panel):
     bl_label = "Compare"
     bl_idname = "SKINKIT_PT_compare"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
-    bl_context = "modifier"
-    bl_parent_id = "SKINKIT_PT_skinning"
-    bl_options = {'DEFAULT_CLOSED'}
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.object
-        return obj is not None and obj.type == 'MESH' and obj.skinkit.bound
 
     def draw_header(self, context):
         self.layout.prop(context.object.skinkit, "compare", text="")

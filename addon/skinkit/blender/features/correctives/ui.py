@@ -15,6 +15,7 @@ from ...data.mesh import rest_positions
 from ...deformer import live
 from ...deformer.mesh_skin import dqs_scale_mode
 from ...errors import UserError
+from ...subpanel import SkinKitSubPanel
 
 
 def _bound_mesh(context):
@@ -465,19 +466,9 @@ class SKINKIT_UL_correctives(bpy.types.UIList):
         row.prop(item, "mute", text="", icon='HIDE_ON' if item.mute else 'HIDE_OFF', emboss=False)
 
 
-class SKINKIT_PT_correctives(bpy.types.Panel):
+class SKINKIT_PT_correctives(SkinKitSubPanel, bpy.types.Panel):
     bl_label = "Correctives"
     bl_idname = "SKINKIT_PT_correctives"
-    bl_space_type = 'PROPERTIES'
-    bl_region_type = 'WINDOW'
-    bl_context = "modifier"
-    bl_parent_id = "SKINKIT_PT_skinning"
-    bl_options = {'DEFAULT_CLOSED'}
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.object
-        return obj is not None and obj.type == 'MESH' and obj.skinkit.bound
 
     def draw(self, context):
         layout = self.layout
