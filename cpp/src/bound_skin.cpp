@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <string>
 
@@ -83,6 +84,16 @@ Kernel choose_kernel(Method method, bool scaled, bool pivot) {
     case Method::kCOR: return scaled ? Kernel::kCORScaled : Kernel::kCORRigid;
   }
   return Kernel::kLBS;
+}
+
+bool aligned16(const void* p) { return (reinterpret_cast<uintptr_t>(p) & 15u) == 0; }
+
+// Streaming stores need 16-byte aligned outputs (NumPy's and Blender's large
+// arrays are); the kernels' steps then fall on 16-byte boundaries (blocks
+// start at multiples of 64 vertices).
+bool stream_outputs(const DeformDesc& desc, int32_t num_vertices) {
+  return num_vertices >= BoundSkin::kStreamMinVertices && aligned16(desc.out_positions) &&
+         aligned16(desc.out_normals) && aligned16(desc.out_tangents);
 }
 
 }  // namespace
@@ -275,6 +286,8 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.out_positions = desc.out_positions;
   job.out_normals = desc.out_normals;
   job.out_tangents = desc.out_tangents;
+  job.stream_outputs = stream_outputs(desc, num_vertices_);
+  last_streamed_ = job.stream_outputs;
 
   // Threads only from 16k vertices each (below that a thread costs more than
   // it saves), in blocks claimed as threads come free: on a shared machine a

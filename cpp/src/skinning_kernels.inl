@@ -83,6 +83,32 @@ SK_INLINE void store3(float* p, v4 v) {
   p[2] = v[2];
 }
 
+// Streaming (non-temporal) stores of whole 16-byte pieces, for outputs far
+// larger than the caches (SkinningJob::stream_outputs; 16-byte aligned).
+// They skip reading each output line before writing it (a third of a rigid
+// kernel's memory traffic) and do not evict the inputs from the caches. The
+// same bits as plain stores. stream_fence() ends a block's streaming.
+SK_INLINE void stream4(float* p, v4 v) {
+#if defined(__SSE__)
+  __builtin_ia32_movntps(p, v);
+#else
+  __builtin_memcpy(p, &v, sizeof v);
+#endif
+}
+
+SK_INLINE void stream_fence() {
+#if defined(__SSE__)
+  __builtin_ia32_sfence();
+#endif
+}
+
+// Four vertices' (x, y, z, -) as 12 packed floats, three 16-byte stores.
+SK_INLINE void stream3x4(float* p, v4 a, v4 b, v4 c, v4 d) {
+  stream4(p, __builtin_shufflevector(a, b, 0, 1, 2, 4));
+  stream4(p + 4, __builtin_shufflevector(b, c, 1, 2, 4, 5));
+  stream4(p + 8, __builtin_shufflevector(c, d, 2, 4, 5, 6));
+}
+
 // Outputs are written once and not read: ask for their cache lines early
 // (the write of a missing line otherwise waits for it to be read from
 // memory, and the stores back up). About 6 KB ahead, once per 16 vertices
@@ -309,6 +335,25 @@ struct Soa3 {
 
 // Three 8-lane loads and six two-input shuffles (pure data movement: the
 // same values as 24 scalar loads, fewer instructions).
+// x, y, z of eight (x, y, z, -) vectors, by shuffles (scalar stores and a
+// vector load of them would stall on store forwarding).
+SK_INLINE Soa3 transpose3(const v4* c) {
+  v4 x[2], y[2], z[2];
+  for (int h = 0; h < 2; ++h) {
+    const v4* q = c + 4 * h;
+    const v4 t0 = __builtin_shufflevector(q[0], q[1], 0, 4, 1, 5);  // x0 x1 y0 y1
+    const v4 t1 = __builtin_shufflevector(q[2], q[3], 0, 4, 1, 5);  // x2 x3 y2 y3
+    const v4 t2 = __builtin_shufflevector(q[0], q[1], 2, 6, 2, 6);  // z0 z1
+    const v4 t3 = __builtin_shufflevector(q[2], q[3], 2, 6, 2, 6);  // z2 z3
+    x[h] = __builtin_shufflevector(t0, t1, 0, 1, 4, 5);
+    y[h] = __builtin_shufflevector(t0, t1, 2, 3, 6, 7);
+    z[h] = __builtin_shufflevector(t2, t3, 0, 1, 4, 5);
+  }
+  return {__builtin_shufflevector(x[0], x[1], 0, 1, 2, 3, 4, 5, 6, 7),
+          __builtin_shufflevector(y[0], y[1], 0, 1, 2, 3, 4, 5, 6, 7),
+          __builtin_shufflevector(z[0], z[1], 0, 1, 2, 3, 4, 5, 6, 7)};
+}
+
 SK_INLINE Soa3 load_soa(const float* p) {
   v8 a, b, c;  // x0 y0 z0 x1 y1 z1 x2 y2 | z2 x3 y3 z3 x4 y4 z4 x5 | y5 z5 x6 y6 z6 x7 y7 z7
   __builtin_memcpy(&a, p, sizeof a);
@@ -322,6 +367,8 @@ SK_INLINE Soa3 load_soa(const float* p) {
           __builtin_shufflevector(tz, c, 0, 1, 2, 3, 4, 9, 12, 15)};
 }
 
+// kStream: streaming stores (p 16-byte aligned).
+template <bool kStream = false>
 SK_INLINE void store_soa(float* p, const Soa3& s) {
   const v8 ta = __builtin_shufflevector(s.x, s.y, 0, 8, 0, 1, 9, 0, 2, 10);
   const v8 tb = __builtin_shufflevector(s.x, s.y, 0, 3, 11, 0, 4, 12, 0, 5);
@@ -329,9 +376,18 @@ SK_INLINE void store_soa(float* p, const Soa3& s) {
   const v8 a = __builtin_shufflevector(ta, s.z, 0, 1, 8, 3, 4, 9, 6, 7);
   const v8 b = __builtin_shufflevector(tb, s.z, 10, 1, 2, 11, 4, 5, 12, 7);
   const v8 c = __builtin_shufflevector(tc, s.z, 0, 13, 2, 3, 14, 5, 6, 15);
-  __builtin_memcpy(p, &a, sizeof a);
-  __builtin_memcpy(p + 8, &b, sizeof b);
-  __builtin_memcpy(p + 16, &c, sizeof c);
+  if constexpr (kStream) {
+    stream4(p, lo4(a));
+    stream4(p + 4, hi4(a));
+    stream4(p + 8, lo4(b));
+    stream4(p + 12, hi4(b));
+    stream4(p + 16, lo4(c));
+    stream4(p + 20, hi4(c));
+  } else {
+    __builtin_memcpy(p, &a, sizeof a);
+    __builtin_memcpy(p + 8, &b, sizeof b);
+    __builtin_memcpy(p + 16, &c, sizeof c);
+  }
 }
 
 // R(q) a for 8 non-unit quaternions (w, u) with s = 1/|q|^2:
@@ -472,7 +528,11 @@ SK_INLINE Mat vertex_matrix(const SkinningJob& job, int64_t v, const Idx* bones,
 }
 
 template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
-void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
+void run_range(const SkinningJob& shared_job, int64_t begin, int64_t end) {
+  // A copy the stores cannot alias (the outputs are written through memcpy,
+  // which may alias anything): its fields stay in registers instead of
+  // being reloaded for every vertex.
+  const SkinningJob job = shared_job;
   // kK > 0: the count of influences fixed at compile time (loops unrolled).
   const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   for (int64_t v = begin; v < end; ++v) {
@@ -511,19 +571,24 @@ void run_range(const SkinningJob& job, int64_t begin, int64_t end) {
 // stopped. BLEND mixes the LBS and DQS images of the position (the same as
 // applying the mixed map), and builds the mixed linear map only for normals
 // and tangents.
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
-int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK,
+          bool kStream>
+int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
+  // A copy the stores cannot alias (the outputs are written through memcpy,
+  // which may alias anything): its fields stay in registers instead of
+  // being reloaded for every vertex.
+  const SkinningJob job = shared_job;
   constexpr bool kBlend = kKernel == Kernel::kBlendRigid;
   constexpr bool kLinear = kBlend && (kNormals || kTangents);
   // kK > 0: the count of influences fixed at compile time (loops unrolled).
   const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
-    prefetch_out(job.out_positions, v, end);
-    if (kNormals) prefetch_out(job.out_normals, v, end);
+    if (!kStream) prefetch_out(job.out_positions, v, end);
+    if (!kStream && kNormals) prefetch_out(job.out_normals, v, end);
     v8 q[8];
     // COR: the LBS image of each vertex's center; BLEND: of its position.
-    float mc[3][8];
+    v4 mc[8];
     // BLEND with normals or tangents: each vertex's LBS map, columns 0-1 and
     // 2-3, transposed below (as run_lbs8).
     v8 lo[kLinear ? 8 : 1], hi[kLinear ? 8 : 1];
@@ -540,10 +605,7 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
         __builtin_memcpy(reinterpret_cast<char*>(&hi[i]) + sizeof(v4), &a.c3, sizeof(v4));
       } else if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
         const Mat a = blend(job.lbs_palette, bones, weights, k);
-        const v4 c = point(a, (kBlend ? job.rest_positions : job.centers) + 3 * vi);
-        mc[0][i] = c[0];
-        mc[1][i] = c[1];
-        mc[2][i] = c[2];
+        mc[i] = point(a, (kBlend ? job.rest_positions : job.centers) + 3 * vi);
       }
     }
     transpose8(q);  // q[c] = component c of the 8 blends
@@ -564,9 +626,7 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
                a0.y * p.x + a1.y * p.y + a2.y * p.z + hi[5],
                a0.z * p.x + a1.z * p.y + a2.z * p.z + hi[6]};
     } else if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
-      __builtin_memcpy(&moved.x, mc[0], sizeof(v8));
-      __builtin_memcpy(&moved.y, mc[1], sizeof(v8));
-      __builtin_memcpy(&moved.z, mc[2], sizeof(v8));
+      moved = transpose3(mc);
     }
     if constexpr (kKernel == Kernel::kDQSRigid || kBlend) {
       // Translation 2 s (w du - dw u + u x du).
@@ -587,7 +647,7 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
              moved.z + (out.z - moved.z) * f};
     }
     if (kOffsets) out = sub(out, p);
-    store_soa(job.out_positions + i3, out);
+    store_soa<kStream>(job.out_positions + i3, out);
     if constexpr (kLinear) {
       // Columns of the mixed linear map A + f (R - A), R the rotation of q.
       const v8 ww = w * w, xx = u.x * u.x, yy = u.y * u.y, zz = u.z * u.z;
@@ -604,21 +664,21 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
         // cof(M) n: columns c1 x c2, c2 x c0, c0 x c1.
         const Soa3 n = load_soa(job.rest_normals + i3);
         const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
-        store_soa(job.out_normals + i3,
+        store_soa<kStream>(job.out_normals + i3,
                   unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
                          k0.z * n.x + k1.z * n.y + k2.z * n.z}));
       }
       if (kTangents) {
         const Soa3 t = load_soa(job.rest_tangents + i3);
-        store_soa(job.out_tangents + i3,
+        store_soa<kStream>(job.out_tangents + i3,
                   unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
                          c0.z * t.x + c1.z * t.y + c2.z * t.z}));
       }
     } else {
       if (kNormals)
-        store_soa(job.out_normals + i3, unit8(rotate8(w, u, s, load_soa(job.rest_normals + i3))));
+        store_soa<kStream>(job.out_normals + i3, unit8(rotate8(w, u, s, load_soa(job.rest_normals + i3))));
       if (kTangents)
-        store_soa(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
+        store_soa<kStream>(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
     }
   }
   return v;
@@ -628,14 +688,18 @@ int64_t run_rigid8(const SkinningJob& job, int64_t begin, int64_t end) {
 // (contiguous palette rows), then the 8 maps transposed so that positions,
 // cofactor normals, tangents and their normalization run one vertex per
 // lane (the same operations, in the same order, as run_range's).
-template <bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
-int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
+template <bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK, bool kStream>
+int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
+  // A copy the stores cannot alias (the outputs are written through memcpy,
+  // which may alias anything): its fields stay in registers instead of
+  // being reloaded for every vertex.
+  const SkinningJob job = shared_job;
   // kK > 0: the count of influences fixed at compile time (loops unrolled).
   const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
-    prefetch_out(job.out_positions, v, end);
-    if (kNormals) prefetch_out(job.out_normals, v, end);
+    if (!kStream) prefetch_out(job.out_positions, v, end);
+    if (!kStream && kNormals) prefetch_out(job.out_normals, v, end);
     v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
@@ -654,17 +718,17 @@ int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
     Soa3 out{c0.x * p.x + c1.x * p.y + c2.x * p.z + c3.x, c0.y * p.x + c1.y * p.y + c2.y * p.z + c3.y,
              c0.z * p.x + c1.z * p.y + c2.z * p.z + c3.z};
     if (kOffsets) out = sub(out, p);
-    store_soa(job.out_positions + i3, out);
+    store_soa<kStream>(job.out_positions + i3, out);
     if (kNormals) {
       const Soa3 n = load_soa(job.rest_normals + i3);
       const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
-      store_soa(job.out_normals + i3,
+      store_soa<kStream>(job.out_normals + i3,
                 unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
                        k0.z * n.x + k1.z * n.y + k2.z * n.z}));
     }
     if (kTangents) {
       const Soa3 t = load_soa(job.rest_tangents + i3);
-      store_soa(job.out_tangents + i3,
+      store_soa<kStream>(job.out_tangents + i3,
                 unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
                        c0.z * t.x + c1.z * t.y + c2.z * t.z}));
     }
@@ -672,14 +736,44 @@ int64_t run_lbs8(const SkinningJob& job, int64_t begin, int64_t end) {
   return v;
 }
 
-template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK = 0>
+// LBS positions, streaming stores: as run_range, 4 vertices per store.
+template <bool kOffsets, class Idx, int kK>
+int64_t run_lbs4(const SkinningJob& shared_job, int64_t begin, int64_t end) {
+  // A copy the stores cannot alias (the outputs are written through memcpy,
+  // which may alias anything): its fields stay in registers instead of
+  // being reloaded for every vertex.
+  const SkinningJob job = shared_job;
+  // kK > 0: the count of influences fixed at compile time (loops unrolled).
+  const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
+  int64_t v = begin;
+  for (; v + 4 <= end; v += 4) {
+    v4 out[4];
+    for (int i = 0; i < 4; ++i) {
+      const size_t vi = static_cast<size_t>(v + i);
+      const Mat m = blend(job.lbs_palette, bones_of<Idx>(job) + vi * k, job.weights + vi * k, k);
+      const float* p = job.rest_positions + 3 * vi;
+      out[i] = point(m, p);
+      if (kOffsets) out[i] -= load3(p);
+    }
+    stream3x4(job.out_positions + 3 * static_cast<size_t>(v), out[0], out[1], out[2], out[3]);
+  }
+  return v;
+}
+
+// kStream: the whole steps with streaming stores, the rest (fewer than 8
+// vertices) with plain ones.
+template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK = 0,
+          bool kStream = false>
 void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
   if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid ||
                 kKernel == Kernel::kBlendRigid)
-    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
+    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK, kStream>(job, begin, end);
   if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
-    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
+    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK, kStream>(job, begin, end);
+  if constexpr (kKernel == Kernel::kLBS && !kNormals && !kTangents && kStream)
+    begin = run_lbs4<kOffsets, Idx, kK>(job, begin, end);
   run_range<kKernel, kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
+  if constexpr (kStream) stream_fence();
 }
 
 template <Kernel kKernel, class Idx>
@@ -687,6 +781,19 @@ void run_kernel_idx(const SkinningJob& job, int64_t begin, int64_t end) {
   const bool normals = job.out_normals && job.rest_normals;
   const bool tangents = job.out_tangents && job.rest_tangents;
   const int sel = (normals ? 4 : 0) | (tangents ? 2 : 0) | (job.output_offsets ? 1 : 0);
+  // Outputs far larger than the caches (positions, with or without normals,
+  // of the kernels with whole-step paths): streaming stores.
+  constexpr bool kSteps = kKernel == Kernel::kLBS || kKernel == Kernel::kDQSRigid ||
+                          kKernel == Kernel::kCORRigid || kKernel == Kernel::kBlendRigid;
+  if constexpr (kSteps) {
+    if (job.stream_outputs && (sel == 0 || sel == 4)) {
+      if (job.influences_per_vertex == 4)
+        return sel == 0 ? run_block<kKernel, false, false, false, Idx, 4, true>(job, begin, end)
+                        : run_block<kKernel, true, false, false, Idx, 4, true>(job, begin, end);
+      return sel == 0 ? run_block<kKernel, false, false, false, Idx, 0, true>(job, begin, end)
+                      : run_block<kKernel, true, false, false, Idx, 0, true>(job, begin, end);
+    }
+  }
   // Four influences (the game-engine and Blender-export norm), positions
   // with or without normals: the loops over influences unrolled. The same
   // operations in the same order as the general loop: the same bits.

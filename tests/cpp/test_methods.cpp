@@ -542,6 +542,57 @@ TEST(Methods, BoneSlotWidthDoesNotChangeBits) {
   }
 }
 
+// Large frames are written with streaming stores where the outputs are
+// 16-byte aligned: the same bits as the plain stores an output one float off
+// alignment gets, for every method with and without normals, on every
+// instruction set and thread count (a size with 8-vertex steps, 4-vertex
+// steps and a remainder).
+TEST(Methods, StreamingStoresGiveTheSameBitsAsPlainStores) {
+  const Scene s = make_scene(BoundSkin::kStreamMinVertices + 13, false);
+  BoundSkin skin = bind_scene(s);
+  ASSERT_EQ(skin.influences_per_vertex(), 4);
+  const auto pose = row_major(s.pose);
+  const size_t n3 = 3 * static_cast<size_t>(s.nv);
+  // One float more than needed: data() + 1 is 4 bytes off 16-byte alignment.
+  std::vector<float> p_al(n3 + 1), n_al(n3 + 1), p_off(n3 + 1), n_off(n3 + 1);
+  ASSERT_EQ(reinterpret_cast<uintptr_t>(p_al.data()) % 16, 0u);
+  ASSERT_EQ(reinterpret_cast<uintptr_t>(n_al.data()) % 16, 0u);
+  int compared = 0;
+  for (Method m : kMethods)
+    for (bool normals : {false, true})
+      for (Isa isa : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512}) {
+        if (!isa_supported(isa)) continue;
+        for (int threads : {1, 2}) {
+          DeformDesc d;
+          d.method = m;
+          d.num_bones = kBones;
+          d.pose_matrices = pose.data();
+          d.isa = int(isa);
+          d.threads = threads;
+          d.out_positions = p_al.data();
+          d.out_normals = normals ? n_al.data() : nullptr;
+          skin.deform(d);
+          ASSERT_TRUE(skin.last_frame_streamed());
+          d.out_positions = p_off.data() + 1;
+          d.out_normals = normals ? n_off.data() + 1 : nullptr;
+          skin.deform(d);
+          ASSERT_FALSE(skin.last_frame_streamed());
+          ASSERT_TRUE(std::equal(p_al.begin(), p_al.begin() + n3, p_off.begin() + 1))
+              << isa_name(isa) << " method " << int(m) << " threads " << threads;
+          if (normals)
+            ASSERT_TRUE(std::equal(n_al.begin(), n_al.begin() + n3, n_off.begin() + 1))
+                << isa_name(isa) << " method " << int(m) << " threads " << threads;
+          ++compared;
+        }
+      }
+  EXPECT_GE(compared, int(std::size(kMethods)) * 2 * 2);
+  // A frame below the size streams nothing.
+  const Scene small = make_scene(4003, false);
+  BoundSkin small_skin = bind_scene(small);
+  run(small_skin, small, Method::kLBS, DqsScale::kTwoPhase, glm::dmat4(1.0));
+  EXPECT_FALSE(small_skin.last_frame_streamed());
+}
+
 TEST(Methods, MissingPerVertexDataAndUnsupportedIsaAreClearErrors) {
   const Scene s = make_scene(50, false);
   const auto bind_rm = row_major(s.bind);

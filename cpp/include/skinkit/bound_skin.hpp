@@ -90,6 +90,15 @@ class BoundSkin {
   // Whether the last deform() took bone scale into account (some bone had it).
   bool last_frame_scaled() const { return last_scaled_; }
 
+  // From this many vertices, deform() writes its outputs with streaming
+  // stores where they are 16-byte aligned: past the caches' size the
+  // outputs cannot stay cached until they are read, and writing a line
+  // without reading it first saves a third of a rigid frame's memory
+  // traffic (docs/performance.md). The same bits either way.
+  static constexpr int32_t kStreamMinVertices = 1 << 18;
+  // Whether the last deform() wrote with streaming stores.
+  bool last_frame_streamed() const { return last_streamed_; }
+
  private:
   int32_t num_vertices_ = 0;
   int32_t num_bones_ = 0;
@@ -113,6 +122,7 @@ class BoundSkin {
   static constexpr int32_t kMaxSignTableSlots = 128;
   std::vector<float> sign_table_;
   bool last_scaled_ = false;
+  bool last_streamed_ = false;
 };
 
 }  // namespace skinkit

@@ -93,6 +93,9 @@ struct SkinningJob {
   ColumnAffine post = kIdentityAffine;  // DQ space -> object ("Scaled", "Pivot")
 
   bool output_offsets = false;        // write deformed - rest instead of deformed
+  // Write the outputs with streaming stores (they bypass the caches): for
+  // outputs much larger than the caches, every output 16-byte aligned.
+  bool stream_outputs = false;
   float* out_positions = nullptr;     // #V by 3
   float* out_normals = nullptr;       // #V by 3 or null (needs rest_normals)
   float* out_tangents = nullptr;      // #V by 3 or null (needs rest_tangents)
