@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <atomic>
 #include <new>
 #include <string>
@@ -266,6 +267,27 @@ int32_t skinkit_configure(int32_t threads, int32_t isa) {
             "isa: this CPU does not support that instruction set");
     g_threads.store(threads > 0 ? std::min(threads, skinkit::kMaxThreads) : 0);
     g_isa.store(isa);
+  });
+}
+
+int32_t skinkit_equal_bytes(const void* a, const void* b, int64_t num_bytes, int32_t* out_equal) {
+  return guarded([&] {
+    require(num_bytes >= 0, "num_bytes: negative");
+    require(out_equal != nullptr, "out_equal: null pointer");
+    require(num_bytes == 0 || (a != nullptr && b != nullptr), "a, b: null pointer");
+    // Blocks of 1 MB claimed by the threads; one that finds a difference
+    // stops the others' remaining blocks.
+    constexpr int64_t kBlock = 1 << 20;
+    std::atomic<bool> differ{false};
+    const char* pa = static_cast<const char*>(a);
+    const char* pb = static_cast<const char*>(b);
+    skinkit::parallel_for_blocks(num_bytes, kBlock, 2 * kBlock, g_threads.load(),
+                                 [&](int64_t begin, int64_t end) {
+                                   if (differ.load(std::memory_order_relaxed)) return;
+                                   if (std::memcmp(pa + begin, pb + begin, end - begin) != 0)
+                                     differ.store(true, std::memory_order_relaxed);
+                                 });
+    *out_equal = differ.load() ? 0 : 1;
   });
 }
 

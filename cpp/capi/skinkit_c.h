@@ -30,7 +30,7 @@ extern "C" {
 
 /* Bumped whenever a signature below changes; the Python gateway refuses a
  * library whose version it does not know. */
-#define SKINKIT_ABI_VERSION 2
+#define SKINKIT_ABI_VERSION 3
 
 enum skinkit_status {
   SKINKIT_OK = 0,
@@ -194,6 +194,13 @@ SKINKIT_API int32_t skinkit_apply_deltas(int32_t count, int32_t num_vertices, co
  * variable; at most 256, larger requests are taken as 256) and instruction set (-1: the best this CPU has; 0 scalar
  * baseline, 1 AVX2, 2 AVX-512; refused if the CPU lacks it). Process-wide. */
 SKINKIT_API int32_t skinkit_configure(int32_t threads, int32_t isa);
+
+/* *out_equal = 1 if the num_bytes bytes at a and b are the same, else 0;
+ * the two ranges are read in parallel blocks on deform's threads (the
+ * one-shot functions' test of whether a call's inputs are the previous
+ * call's). a and b may be NULL only when num_bytes is 0. */
+SKINKIT_API int32_t skinkit_equal_bytes(const void* a, const void* b, int64_t num_bytes,
+                                        int32_t* out_equal);
 
 /* The instruction set and thread count deform uses now; either may be NULL. */
 SKINKIT_API int32_t skinkit_runtime_info(int32_t* isa, int32_t* threads);

@@ -115,6 +115,35 @@ TEST(CApi, EmptyMeshBindsAndDeforms) {
   skinkit_skin_destroy(skin);
 }
 
+// The one-shot functions' input comparison: ranges of several of its 1 MB
+// blocks on two threads, a difference anywhere (first byte, a block
+// boundary, the last byte of a ragged end) is found.
+TEST(CApi, EqualBytesFindsADifferenceAnywhere) {
+  ASSERT_EQ(skinkit_configure(2, -1), SKINKIT_OK);
+  const int64_t n = (5 << 20) + 77;
+  std::vector<unsigned char> a(n), b;
+  for (int64_t i = 0; i < n; ++i) a[i] = static_cast<unsigned char>(i * 131 + 7);
+  b = a;
+  int32_t equal = -1;
+  ASSERT_EQ(skinkit_equal_bytes(a.data(), b.data(), n, &equal), SKINKIT_OK);
+  EXPECT_EQ(equal, 1);
+  for (int64_t at : {int64_t(0), int64_t(1 << 20) - 1, int64_t(1 << 20), int64_t(3 << 20) + 5,
+                     n - 1}) {
+    b[at] ^= 0x80;
+    equal = -1;
+    ASSERT_EQ(skinkit_equal_bytes(a.data(), b.data(), n, &equal), SKINKIT_OK);
+    EXPECT_EQ(equal, 0) << "a difference at byte " << at;
+    b[at] ^= 0x80;
+  }
+  equal = -1;
+  EXPECT_EQ(skinkit_equal_bytes(nullptr, nullptr, 0, &equal), SKINKIT_OK);
+  EXPECT_EQ(equal, 1);
+  EXPECT_EQ(skinkit_equal_bytes(a.data(), nullptr, 4, &equal), SKINKIT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skinkit_equal_bytes(a.data(), b.data(), -1, &equal), SKINKIT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(skinkit_equal_bytes(a.data(), b.data(), 4, nullptr), SKINKIT_ERROR_INVALID_ARGUMENT);
+  ASSERT_EQ(skinkit_configure(0, -1), SKINKIT_OK);
+}
+
 TEST(CApi, ErrorMessageIsThreadLocal) {
   Fixture f;
   EXPECT_EQ(skinkit_skin_info(nullptr, nullptr, nullptr, nullptr, nullptr, nullptr),

@@ -66,6 +66,34 @@ def test_changes_in_place_are_seen():
     assert sk._cache.skin is not cached
 
 
+def test_a_change_anywhere_in_a_large_input_is_seen():
+    # Inputs of several of the comparison's 1 MB blocks, compared on two
+    # threads: one changed value in the middle or at the very end is seen.
+    rng = np.random.default_rng(3)
+    v = 400003
+    pos = rng.uniform(-1, 1, (v, 3)).astype(np.float32)
+    idx = rng.integers(0, 2, (v, 2), dtype=np.int32)
+    wts = np.full((v, 2), 0.5, np.float32)
+    mats = posed()
+    sk.configure(threads=2)
+    try:
+        sk.clear_cache()
+        sk.lbs(pos, mats, idx, wts)
+        for array, at in ((pos, (v // 2, 1)), (pos, (v - 1, 2)), (wts, (v - 1, 1)),
+                          (idx, (123457, 0))):
+            cached = sk._cache.skin
+            array[at] = array[at] * 0.5 if array.dtype == np.float32 else 1 - array[at]
+            out = sk.lbs(pos, mats, idx, wts)
+            assert sk._cache.skin is not cached, (array.dtype, at)
+            np.testing.assert_allclose(out, numpy_lbs(pos, mats, idx, wts), atol=1e-5)
+        cached = sk._cache.skin
+        sk.lbs(pos, mats, idx, wts)
+        assert sk._cache.skin is cached
+    finally:
+        sk.configure(threads=0)
+        sk.clear_cache()
+
+
 def test_blend_factors_and_centers_are_rechecked_on_a_cached_bind():
     pos, _, idx, wts = tube()
     mats = np.stack([rot_z(0.3), rot_x(1.2, (0, 0, 1.0))])

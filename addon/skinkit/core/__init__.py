@@ -128,28 +128,22 @@ def _owned(packed, original):
     return packed
 
 
-_CHUNK = 1 << 18
-
-
 def _equal_bits(a, b):
     """Same shape, dtype and bits (-0 differs from 0; no NaN is equal to
-    itself here either way: the inputs are finite). In chunks: no temporary
-    the size of the arrays."""
+    itself here either way: the inputs are finite). Both are C-contiguous
+    (packed inputs or owned copies of them); the library compares their
+    bytes in parallel blocks, stopping at the first that differs."""
     if a is None or b is None:
         return a is b
     if a.shape != b.shape or a.dtype != b.dtype:
         return False
-    # As 8-byte words where the size allows (half the elements to compare).
-    word = np.uint64 if a.nbytes % 8 == 0 else np.uint8 if a.itemsize == 1 else "u%d" % a.itemsize
-    x = a.reshape(-1).view(np.uint8).view(word)
-    y = b.reshape(-1).view(np.uint8).view(word)
-    scratch = np.empty(min(_CHUNK, x.size), dtype=bool)
-    for i in range(0, x.size, _CHUNK):
-        n = min(_CHUNK, x.size - i)
-        np.equal(x[i:i + n], y[i:i + n], out=scratch[:n])
-        if not scratch[:n].all():
-            return False
-    return True
+    if a.nbytes == 0:
+        return True
+    equal = ctypes.c_int32(0)
+    native.check(native.lib().skinkit_equal_bytes(
+        ctypes.c_void_p(a.ctypes.data), ctypes.c_void_p(b.ctypes.data), a.nbytes,
+        ctypes.byref(equal)))
+    return equal.value == 1
 
 
 def _deform_once(skin, cache, method, pose, normals, rest_tangents, blend_factors, triangles,

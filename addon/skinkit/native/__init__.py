@@ -17,7 +17,7 @@ import sys
 
 import numpy as np
 
-ABI_VERSION = 2
+ABI_VERSION = 3
 
 OK = 0
 ERROR_INVALID_ARGUMENT = 1
@@ -68,6 +68,8 @@ _SIGNATURES = {
     "skinkit_apply_deltas": (_c_int32, [_c_int32, _c_int32, _p_float, _p_float, _p_float,
                                         _p_float]),
     "skinkit_configure": (_c_int32, [_c_int32, _c_int32]),
+    "skinkit_equal_bytes": (_c_int32, [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int64,
+                                       _p_int32]),
     "skinkit_runtime_info": (_c_int32, [_p_int32, _p_int32]),
     "skinkit_local_to_model": (_c_int32, [_c_int32, _p_int32, _p_double, _p_double]),
     "skinkit_skinning_matrices": (_c_int32, [_c_int32, _p_double, _p_double, _p_double]),
