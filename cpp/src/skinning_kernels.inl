@@ -85,9 +85,9 @@ SK_INLINE void store3(float* p, v4 v) {
 
 // Streaming (non-temporal) stores of whole 16-byte pieces, for outputs far
 // larger than the caches (SkinningJob::stream_outputs; 16-byte aligned).
-// They skip reading each output line before writing it (a third of a rigid
-// kernel's memory traffic) and do not evict the inputs from the caches. The
-// same bits as plain stores. stream_fence() ends a block's streaming.
+// They skip reading each output line before writing it (for positions 12 of
+// the 56 bytes a vertex moves) and do not evict the inputs from the caches.
+// The same bits as plain stores. stream_fence() ends a block's streaming.
 SK_INLINE void stream4(float* p, v4 v) {
 #if defined(__SSE__)
   __builtin_ia32_movntps(p, v);
@@ -333,8 +333,6 @@ struct Soa3 {
   v8 x, y, z;
 };
 
-// Three 8-lane loads and six two-input shuffles (pure data movement: the
-// same values as 24 scalar loads, fewer instructions).
 // x, y, z of eight (x, y, z, -) vectors, by shuffles (scalar stores and a
 // vector load of them would stall on store forwarding).
 SK_INLINE Soa3 transpose3(const v4* c) {
@@ -354,6 +352,8 @@ SK_INLINE Soa3 transpose3(const v4* c) {
           __builtin_shufflevector(z[0], z[1], 0, 1, 2, 3, 4, 5, 6, 7)};
 }
 
+// Three 8-lane loads and six two-input shuffles (pure data movement: the
+// same values as 24 scalar loads, fewer instructions).
 SK_INLINE Soa3 load_soa(const float* p) {
   v8 a, b, c;  // x0 y0 z0 x1 y1 z1 x2 y2 | z2 x3 y3 z3 x4 y4 z4 x5 | y5 z5 x6 y6 z6 x7 y7 z7
   __builtin_memcpy(&a, p, sizeof a);

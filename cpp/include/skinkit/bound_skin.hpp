@@ -93,8 +93,8 @@ class BoundSkin {
   // From this many vertices, deform() writes its outputs with streaming
   // stores where they are 16-byte aligned: past the caches' size the
   // outputs cannot stay cached until they are read, and writing a line
-  // without reading it first saves a third of a rigid frame's memory
-  // traffic (docs/performance.md). The same bits either way.
+  // without reading it first saves 12 of the 56 bytes an LBS vertex moves
+  // (docs/performance.md). The same bits either way.
   static constexpr int32_t kStreamMinVertices = 1 << 18;
   // Whether the last deform() wrote with streaming stores.
   bool last_frame_streamed() const { return last_streamed_; }
