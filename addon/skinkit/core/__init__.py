@@ -49,8 +49,9 @@ def deform(method, rest_positions, skinning_matrices, bone_indices, bone_weights
     values (compared bit for bit, whatever the array objects) as the
     previous call's reuses that call's bound skin, and so do its blend
     factors, centers, or the centers computed from the same triangles and
-    sigma. The comparison reads the inputs once (about the cost of copying
-    them); the cache keeps one bind and a copy of its inputs until the next
+    sigma. The comparison reads the inputs and the cached copy once, on
+    deform's threads (at 1M vertices, 2-3 ms on two cores); the cache keeps
+    one bind and a copy of its inputs until the next
     call that differs or clear_cache(). For many frames of one mesh, a Skin
     is still the cheaper way (no comparison at all).
     """
