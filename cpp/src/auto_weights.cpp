@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -325,10 +328,24 @@ void validate(const AutoWeightsDesc& d, const int32_t* out_bones, const float* o
   }
 }
 
+// Phase times on stderr when SKINKIT_AUTO_WEIGHTS_TIMES is set (profiling).
+struct PhaseTimer {
+  bool on = std::getenv("SKINKIT_AUTO_WEIGHTS_TIMES") != nullptr;
+  std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+  void operator()(const char* phase) {
+    if (!on) return;
+    const auto now = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "auto_weights %-14s %.3f s\n", phase,
+                 std::chrono::duration<double>(now - last).count());
+    last = now;
+  }
+};
+
 }  // namespace
 
 AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bones,
                                        float* out_weights) {
+  PhaseTimer mark;
   validate(d, out_bones, out_weights);
   AutoWeightsReport report;
   const int32_t nv = d.num_vertices, nb = d.num_bones, k = d.max_influences;
@@ -419,6 +436,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   const int32_t n = static_cast<int32_t>(p.size());
   report.welded_vertices = nv - n;
 
+  mark("weld");
   // --- triangles, without degenerate ones ---------------------------------------
   std::vector<std::array<int32_t, 3>> tris;
   tris.reserve(d.num_triangles);
@@ -456,6 +474,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     report.components = static_cast<int32_t>(ids.size());
   }
 
+  mark("triangles");
   // --- nearest visible bone per vertex -----------------------------------------
   std::vector<Vec3> heads(nb), tails(nb);
   for (int32_t b = 0; b < nb; ++b) {
@@ -464,6 +483,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   }
   Bvh bvh;
   if (d.visibility) bvh.build(p, tris);
+  mark("bvh");
   // Blender's heat_source_distance (meshlaplacian.c): the distance to a bone
   // grows where the vertex normal turns away from it, d / (0.5 (cos + 1.001)),
   // so a vertex of a thin part (a finger, an ear, a tail) belongs to the bone
@@ -486,6 +506,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     });
     normals = oriented_normals(p, tris, component, report.components, to_bone);
   }
+  mark("normals");
   auto source_distance = [&](int64_t v, int32_t b, Vec3* closest) {
     *closest = closest_on_segment(p[v], heads[b], tails[b]);
     const Vec3 away = sub(p[v], *closest);
@@ -536,6 +557,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     report.visibility_ignored = 1;
     find_heat(false);
   }
+  mark("heat rays");
   // Components that see no bone are filled from the nearest weighted surface.
   std::vector<char> component_seen(report.components, 0);
   for (int32_t v = 0; v < n; ++v)
@@ -591,42 +613,95 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     const double value = solved[v] ? diagonal[v] + mass[v] * heat[v] * tie_count[v] : 1.0;
     entries.emplace_back(v, v, value);
   }
+  mark("laplacian");
   Eigen::SparseMatrix<double> A(n, n);
   A.setFromTriplets(entries.begin(), entries.end());
   entries.clear();
   entries.shrink_to_fit();
+  mark("matrix");
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
-  solver.compute(A);
+  solver.analyzePattern(A);
+  mark("ordering");
+  solver.factorize(A);
   if (solver.info() != Eigen::Success)
     throw InvalidArgument("positions: the heat system could not be factored");
 
-  // --- one solve per bone, in parallel -----------------------------------------
+  mark("factorize");
+  if (mark.on)
+    std::fprintf(stderr, "auto_weights n %d, nnz(A) %ld, nnz(L) %ld\n", n,
+                 static_cast<long>(A.nonZeros()), static_cast<long>(solver.matrixL().nestedExpression().nonZeros()));
+  // --- one solve for every bone --------------------------------------------------
+  // Eigen's multi-column solve sweeps the whole factor once per column (memory
+  // bound: at 60k vertices the factor is tens of MB). Here each sweep applies
+  // every entry of L to all the bones of a block at once (a vertex's bones
+  // contiguous), in Eigen's order of operations per column, so the result is
+  // the same, bit for bit: x = P^-1 L^-T D^-1 L^-1 P b.
   std::vector<float> w(static_cast<size_t>(n) * nb, 0.0f);  // vertex-major
   {
-    // All bones of a thread in one multi-column solve: the factor is read once
-    // per block of bones, not once per bone.
+    const auto& L = solver.matrixL().nestedExpression();  // strictly lower, CSC
+    const auto& D = solver.vectorD();
+    const auto& perm = solver.permutationP().indices();  // (P b)[perm[i]] = b[i]
+    const Eigen::Index* outer = nullptr;
+    std::vector<Eigen::Index> starts;
+    {
+      starts.resize(static_cast<size_t>(n) + 1);
+      for (int32_t j = 0; j < n; ++j) {
+        starts[j] = L.outerIndexPtr()[j];
+        starts[j + 1] = L.outerIndexPtr()[j] +
+                        (L.isCompressed() ? L.outerIndexPtr()[j + 1] - L.outerIndexPtr()[j]
+                                          : L.innerNonZeroPtr()[j]);
+      }
+      outer = starts.data();
+    }
+    const auto* inner = L.innerIndexPtr();
+    const double* value = L.valuePtr();
     const int64_t threads = std::max<int64_t>(1, std::min<int64_t>(nb, default_thread_count()));
     const int64_t per = (nb + threads - 1) / threads;
     parallel_for(threads, 1, d.threads, [&](int64_t begin, int64_t end) {
       for (int64_t block = begin; block < end; ++block) {
         const int64_t b0 = block * per, b1 = std::min<int64_t>(nb, b0 + per);
         if (b0 >= b1) continue;
-        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, b1 - b0);
+        const int64_t width = b1 - b0;
+        std::vector<double> x(static_cast<size_t>(n) * width, 0.0);  // permuted, row-major
         for (int32_t v = 0; v < n; ++v) {
           if (!solved[v]) continue;
           const int32_t* t = &ties[static_cast<size_t>(v) * kTies];
+          double* row = &x[static_cast<size_t>(perm[v]) * width];
           for (int j = 0; j < tie_count[v]; ++j)
-            if (t[j] >= b0 && t[j] < b1) rhs(v, t[j] - b0) = mass[v] * heat[v];
+            if (t[j] >= b0 && t[j] < b1) row[t[j] - b0] = mass[v] * heat[v];
         }
-        const Eigen::MatrixXd x = solver.solve(rhs);
-        for (int32_t v = 0; v < n; ++v)
+        for (int32_t j = 0; j < n; ++j) {  // L y = P b
+          const double* xj = &x[static_cast<size_t>(j) * width];
+          for (Eigen::Index q = outer[j]; q < outer[j + 1]; ++q) {
+            double* xi = &x[static_cast<size_t>(inner[q]) * width];
+            const double l = value[q];
+            for (int64_t c = 0; c < width; ++c) xi[c] -= xj[c] * l;
+          }
+        }
+        for (int32_t j = 0; j < n; ++j) {  // D z = y
+          const double inv = 1.0 / D[j];
+          double* xj = &x[static_cast<size_t>(j) * width];
+          for (int64_t c = 0; c < width; ++c) xj[c] = inv * xj[c];
+        }
+        for (int32_t j = n - 1; j >= 0; --j) {  // L^T x = z
+          double* xj = &x[static_cast<size_t>(j) * width];
+          for (Eigen::Index q = outer[j]; q < outer[j + 1]; ++q) {
+            const double* xi = &x[static_cast<size_t>(inner[q]) * width];
+            const double l = value[q];
+            for (int64_t c = 0; c < width; ++c) xj[c] -= l * xi[c];
+          }
+        }
+        for (int32_t v = 0; v < n; ++v) {
+          const double* row = &x[static_cast<size_t>(perm[v]) * width];
           for (int64_t b = b0; b < b1; ++b)
             w[static_cast<size_t>(v) * nb + b] =
-                solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, x(v, b - b0)))) : 0.0f;
+                solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, row[b - b0]))) : 0.0f;
+        }
       }
     });
   }
 
+  mark("solves");
   // --- optional smoothing over edges -------------------------------------------
   if (d.smoothing > 0 && !tris.empty()) {
     std::vector<std::vector<int32_t>> ring(n);
@@ -706,6 +781,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     }
   }
 
+  mark("fill/smooth");
   // --- top K, normalized; back to the original vertices ---------------------------
   std::vector<int32_t> kb(static_cast<size_t>(n) * k);
   std::vector<float> kw(static_cast<size_t>(n) * k);
@@ -765,6 +841,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     std::copy(&kw[static_cast<size_t>(wv) * k], &kw[static_cast<size_t>(wv) * k] + k,
               out_weights + static_cast<size_t>(v) * k);
   }
+  mark("top k");
   return report;
 }
 
