@@ -68,17 +68,42 @@ struct Grid {
   }
 };
 
-// A bounding volume hierarchy over triangles for segment queries.
+// A bounding volume hierarchy over triangles for segment queries. Each node
+// holds its two children's boxes (float, rounded outwards, so a box test
+// never rejects what the double box would accept: the triangles tested are a
+// superset, the triangle test is the same double one), 64 bytes: one cache
+// line a node, both children tested before descending. The triangles are
+// stored in the tree's order with their edges (a, b - a, c - a) in double.
 struct Bvh {
+  struct Child {
+    float lo[3], hi[3];
+    int32_t index = -1;  // count > 0: first triangle of a leaf; else the node
+    int32_t count = 0;
+  };
   struct Node {
-    Vec3 lo, hi;
-    int32_t left = -1, right = -1, first = 0, count = 0;
+    Child c[2];
+  };
+  struct Tri {
+    Vec3 a, e1, e2;
+    int32_t v[3];
   };
   std::vector<Node> nodes;
+  std::vector<Tri> ordered;
+  Child root;
   std::vector<int32_t> order;
   std::vector<Vec3> centroids;
+  std::vector<std::array<Vec3, 2>> boxes;  // per triangle, in double
   const std::vector<Vec3>* p = nullptr;
   const std::vector<std::array<int32_t, 3>>* tris = nullptr;
+
+  static float down(double x) {
+    float f = static_cast<float>(x);
+    return static_cast<double>(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+  }
+  static float up(double x) {
+    float f = static_cast<float>(x);
+    return static_cast<double>(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+  }
 
   void build(const std::vector<Vec3>& positions, const std::vector<std::array<int32_t, 3>>& t) {
     p = &positions;
@@ -86,56 +111,88 @@ struct Bvh {
     order.resize(t.size());
     std::iota(order.begin(), order.end(), 0);
     centroids.resize(t.size());
-    for (size_t i = 0; i < t.size(); ++i)
-      centroids[i] = scale(add(add(positions[t[i][0]], positions[t[i][1]]), positions[t[i][2]]), 1.0 / 3.0);
+    boxes.resize(t.size());
+    for (size_t i = 0; i < t.size(); ++i) {
+      const Vec3 &a = positions[t[i][0]], &b = positions[t[i][1]], &c = positions[t[i][2]];
+      centroids[i] = scale(add(add(a, b), c), 1.0 / 3.0);
+      for (int k = 0; k < 3; ++k) {
+        boxes[i][0][k] = std::min({a[k], b[k], c[k]});
+        boxes[i][1][k] = std::max({a[k], b[k], c[k]});
+      }
+    }
     nodes.clear();
-    nodes.reserve(2 * t.size() + 1);
-    if (!t.empty()) build_node(0, static_cast<int32_t>(t.size()));
+    nodes.reserve(t.size() / 2 + 1);
+    if (!t.empty()) root = build_node(0, static_cast<int32_t>(t.size()));
+    ordered.resize(t.size());
+    for (size_t i = 0; i < t.size(); ++i) {
+      const auto& tr = t[order[i]];
+      const Vec3& a = positions[tr[0]];
+      ordered[i] = {a, sub(positions[tr[1]], a), sub(positions[tr[2]], a), {tr[0], tr[1], tr[2]}};
+    }
+    centroids.clear();
+    centroids.shrink_to_fit();
+    boxes.clear();
+    boxes.shrink_to_fit();
   }
 
-  int32_t build_node(int32_t first, int32_t count) {
-    Node n;
-    n.lo = {1e300, 1e300, 1e300};
-    n.hi = {-1e300, -1e300, -1e300};
-    for (int32_t i = first; i < first + count; ++i)
-      for (int k = 0; k < 3; ++k) {
-        const Vec3& v = (*p)[(*tris)[order[i]][k]];
-        for (int c = 0; c < 3; ++c) {
-          n.lo[c] = std::min(n.lo[c], v[c]);
-          n.hi[c] = std::max(n.hi[c], v[c]);
-        }
-      }
-    const int32_t index = static_cast<int32_t>(nodes.size());
-    nodes.push_back(n);
+  // Builds [first, first + count) of `order`; returns its box and where it is.
+  Child build_node(int32_t first, int32_t count) {
     if (count <= 4) {
-      nodes[index].first = first;
-      nodes[index].count = count;
-      return index;
+      Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+      for (int32_t i = first; i < first + count; ++i)
+        for (int c = 0; c < 3; ++c) {
+          lo[c] = std::min(lo[c], boxes[order[i]][0][c]);
+          hi[c] = std::max(hi[c], boxes[order[i]][1][c]);
+        }
+      Child leaf;
+      for (int c = 0; c < 3; ++c) {
+        leaf.lo[c] = down(lo[c]);
+        leaf.hi[c] = up(hi[c]);
+      }
+      leaf.index = first;
+      leaf.count = count;
+      return leaf;
     }
+    // Split at the median centroid along the centroids' longest extent.
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (int32_t i = first; i < first + count; ++i)
+      for (int c = 0; c < 3; ++c) {
+        lo[c] = std::min(lo[c], centroids[order[i]][c]);
+        hi[c] = std::max(hi[c], centroids[order[i]][c]);
+      }
     int axis = 0;
-    const Vec3 ext = sub(n.hi, n.lo);
+    const Vec3 ext = sub(hi, lo);
     if (ext[1] > ext[axis]) axis = 1;
     if (ext[2] > ext[axis]) axis = 2;
     const int32_t mid = first + count / 2;
     std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
                      [&](int32_t a, int32_t b) { return centroids[a][axis] < centroids[b][axis]; });
-    const int32_t l = build_node(first, mid - first);
-    const int32_t r = build_node(mid, first + count - mid);
-    nodes[index].left = l;
-    nodes[index].right = r;
-    return index;
+    const int32_t index = static_cast<int32_t>(nodes.size());
+    nodes.emplace_back();
+    const Child l = build_node(first, mid - first);
+    const Child r = build_node(mid, first + count - mid);
+    nodes[index].c[0] = l;
+    nodes[index].c[1] = r;
+    Child inner;
+    for (int c = 0; c < 3; ++c) {
+      inner.lo[c] = std::min(l.lo[c], r.lo[c]);
+      inner.hi[c] = std::max(l.hi[c], r.hi[c]);
+    }
+    inner.index = index;
+    inner.count = 0;
+    return inner;
   }
 
   // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis
   // (infinite where d is zero: that axis then tests o alone).
-  static bool segment_box(const Vec3& o, const Vec3& inv, const Vec3& lo, const Vec3& hi) {
+  static bool segment_box(const Vec3& o, const Vec3& inv, const float* lo, const float* hi) {
     double t0 = 0.0, t1 = 1.0;
     for (int c = 0; c < 3; ++c) {
       if (std::isinf(inv[c])) {
         if (o[c] < lo[c] || o[c] > hi[c]) return false;
         continue;
       }
-      double a = (lo[c] - o[c]) * inv[c], b = (hi[c] - o[c]) * inv[c];
+      double a = (double(lo[c]) - o[c]) * inv[c], b = (double(hi[c]) - o[c]) * inv[c];
       if (a > b) std::swap(a, b);
       t0 = std::max(t0, a);
       t1 = std::min(t1, b);
@@ -147,35 +204,41 @@ struct Bvh {
   // Whether the segment o + t d, t in (tmin, tmax), crosses a triangle that
   // does not use vertex `skip`.
   bool blocked(const Vec3& o, const Vec3& d, double tmin, double tmax, int32_t skip) const {
-    if (nodes.empty()) return false;
+    if (ordered.empty()) return false;
     Vec3 inv;
     for (int c = 0; c < 3; ++c)
       inv[c] = std::abs(d[c]) < 1e-300 ? std::numeric_limits<double>::infinity() : 1.0 / d[c];
+    auto leaf_hit = [&](const Child& leaf) {
+      for (int32_t i = leaf.index; i < leaf.index + leaf.count; ++i) {
+        const Tri& tr = ordered[i];
+        if (tr.v[0] == skip || tr.v[1] == skip || tr.v[2] == skip) continue;
+        if (hits(o, d, tr, tmin, tmax)) return true;
+      }
+      return false;
+    };
+    if (!segment_box(o, inv, root.lo, root.hi)) return false;
+    if (root.count > 0) return leaf_hit(root);
     int32_t stack[128];
     int32_t top = 0;
-    stack[top++] = 0;
+    stack[top++] = root.index;
     while (top) {
       const Node& n = nodes[stack[--top]];
-      if (!segment_box(o, inv, n.lo, n.hi)) continue;
-      if (n.left < 0) {
-        for (int32_t i = n.first; i < n.first + n.count; ++i) {
-          const auto& tr = (*tris)[order[i]];
-          if (tr[0] == skip || tr[1] == skip || tr[2] == skip) continue;
-          if (hits(o, d, tr, tmin, tmax)) return true;
+      for (const Child& c : n.c) {
+        if (!segment_box(o, inv, c.lo, c.hi)) continue;
+        if (c.count > 0) {
+          if (leaf_hit(c)) return true;
+        } else if (top < 128) {
+          stack[top++] = c.index;
         }
-      } else if (top < 126) {
-        stack[top++] = n.left;
-        stack[top++] = n.right;
       }
     }
     return false;
   }
 
-  bool hits(const Vec3& o, const Vec3& d, const std::array<int32_t, 3>& tr, double tmin,
-            double tmax) const {
+  static bool hits(const Vec3& o, const Vec3& d, const Tri& tr, double tmin, double tmax) {
     // Moller-Trumbore.
-    const Vec3& a = (*p)[tr[0]];
-    const Vec3 e1 = sub((*p)[tr[1]], a), e2 = sub((*p)[tr[2]], a);
+    const Vec3& a = tr.a;
+    const Vec3 &e1 = tr.e1, &e2 = tr.e2;
     const Vec3 h = cross(d, e2);
     const double det = dot(e1, h);
     if (std::abs(det) < 1e-30) return false;
