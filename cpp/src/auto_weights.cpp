@@ -269,16 +269,30 @@ std::vector<Vec3> oriented_normals(const std::vector<Vec3>& p,
     int32_t tri;
     int8_t forward;  // the edge runs from its lower to its higher vertex in this triangle
   };
-  std::vector<Half> halves;
-  halves.reserve(3 * nt);
-  for (size_t t = 0; t < nt; ++t)
-    for (int c = 0; c < 3; ++c) {
-      const int32_t a = tris[t][c], b = tris[t][(c + 1) % 3];
-      const int64_t lo = std::min(a, b), hi = std::max(a, b);
-      halves.push_back({(lo << 32) | hi, static_cast<int32_t>(t), static_cast<int8_t>(a < b)});
-    }
-  std::sort(halves.begin(), halves.end(),
-            [](const Half& x, const Half& y) { return x.key < y.key || (x.key == y.key && x.tri < y.tri); });
+  // Sorted by (edge, triangle): counted into buckets by the edge's lower
+  // vertex (in triangle order), then each small bucket sorted by the higher
+  // one, stably (the order std::sort by (key, tri) gives, without its cost).
+  std::vector<Half> halves(3 * nt);
+  {
+    std::vector<int32_t> start(p.size() + 1, 0);
+    for (size_t t = 0; t < nt; ++t)
+      for (int c = 0; c < 3; ++c) ++start[std::min(tris[t][c], tris[t][(c + 1) % 3]) + 1];
+    for (size_t v = 0; v < p.size(); ++v) start[v + 1] += start[v];
+    std::vector<int32_t> fill(start.begin(), start.end() - 1);
+    for (size_t t = 0; t < nt; ++t)
+      for (int c = 0; c < 3; ++c) {
+        const int32_t a = tris[t][c], b = tris[t][(c + 1) % 3];
+        const int64_t lo = std::min(a, b), hi = std::max(a, b);
+        halves[fill[lo]++] = {(lo << 32) | hi, static_cast<int32_t>(t), static_cast<int8_t>(a < b)};
+      }
+    for (size_t v = 0; v < p.size(); ++v)
+      for (int32_t i = start[v] + 1; i < start[v + 1]; ++i) {
+        const Half x = halves[i];
+        int32_t j = i;
+        for (; j > start[v] && halves[j - 1].key > x.key; --j) halves[j] = halves[j - 1];
+        halves[j] = x;
+      }
+  }
   // Neighbours across edges (each half linked to the first one of its edge),
   // as (triangle, same direction) lists in one array.
   std::vector<std::array<int32_t, 3>> links;
@@ -683,9 +697,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   entries.shrink_to_fit();
   mark("matrix");
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
-  solver.analyzePattern(A);
-  mark("ordering");
-  solver.factorize(A);
+  solver.compute(A);
   if (solver.info() != Eigen::Success)
     throw InvalidArgument("positions: the heat system could not be factored");
 
