@@ -92,6 +92,7 @@ struct Bvh {
   Child root;
   std::vector<int32_t> order;
   std::vector<Vec3> centroids;
+  std::vector<uint64_t> codes;  // Morton codes, in `order`
   std::vector<std::array<Vec3, 2>> boxes;  // per triangle, in double
   const std::vector<Vec3>* p = nullptr;
   const std::vector<std::array<int32_t, 3>>* tris = nullptr;
@@ -120,9 +121,45 @@ struct Bvh {
         boxes[i][1][k] = std::max({a[k], b[k], c[k]});
       }
     }
+    // Triangles in Morton order of their centroids (21 bits an axis).
+    {
+      Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+      for (const Vec3& c : centroids)
+        for (int k = 0; k < 3; ++k) {
+          lo[k] = std::min(lo[k], c[k]);
+          hi[k] = std::max(hi[k], c[k]);
+        }
+      auto spread = [](uint64_t x) {  // 21 bits to every third of 63
+        x &= 0x1fffff;
+        x = (x | x << 32) & 0x1f00000000ffffULL;
+        x = (x | x << 16) & 0x1f0000ff0000ffULL;
+        x = (x | x << 8) & 0x100f00f00f00f00fULL;
+        x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+        x = (x | x << 2) & 0x1249249249249249ULL;
+        return x;
+      };
+      std::vector<std::pair<uint64_t, int32_t>> keyed(t.size());
+      for (size_t i = 0; i < t.size(); ++i) {
+        uint64_t code = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double span = hi[k] - lo[k];
+          const double f = span > 0 ? (centroids[i][k] - lo[k]) / span : 0.0;
+          code |= spread(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
+        }
+        keyed[i] = {code, static_cast<int32_t>(i)};
+      }
+      std::sort(keyed.begin(), keyed.end());
+      codes.resize(t.size());
+      for (size_t i = 0; i < t.size(); ++i) {
+        codes[i] = keyed[i].first;
+        order[i] = keyed[i].second;
+      }
+    }
     nodes.clear();
-    nodes.reserve(t.size() / 2 + 1);
+    nodes.reserve(t.size() + 1);
     if (!t.empty()) root = build_node(0, static_cast<int32_t>(t.size()));
+    codes.clear();
+    codes.shrink_to_fit();
     ordered.resize(t.size());
     for (size_t i = 0; i < t.size(); ++i) {
       const auto& tr = t[order[i]];
@@ -153,20 +190,16 @@ struct Bvh {
       leaf.count = count;
       return leaf;
     }
-    // Split at the median centroid along the centroids' longest extent.
-    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-    for (int32_t i = first; i < first + count; ++i)
-      for (int c = 0; c < 3; ++c) {
-        lo[c] = std::min(lo[c], centroids[order[i]][c]);
-        hi[c] = std::max(hi[c], centroids[order[i]][c]);
-      }
-    int axis = 0;
-    const Vec3 ext = sub(hi, lo);
-    if (ext[1] > ext[axis]) axis = 1;
-    if (ext[2] > ext[axis]) axis = 2;
-    const int32_t mid = first + count / 2;
-    std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
-                     [&](int32_t a, int32_t b) { return centroids[a][axis] < centroids[b][axis]; });
+    // Split where the highest bit of the Morton codes changes (an octree
+    // cell's halves); identical codes at the middle.
+    const uint64_t c0 = codes[first], c1 = codes[first + count - 1];
+    int32_t mid = first + count / 2;
+    if (c0 != c1) {
+      const uint64_t bit = uint64_t(1) << (63 - __builtin_clzll(c0 ^ c1));
+      mid = static_cast<int32_t>(
+          std::partition_point(codes.begin() + first, codes.begin() + first + count,
+                               [&](uint64_t c) { return (c & bit) == 0; }) - codes.begin());
+    }
     const int32_t index = static_cast<int32_t>(nodes.size());
     nodes.emplace_back();
     const Child l = build_node(first, mid - first);
