@@ -133,6 +133,27 @@ def write_groups(obj, names, indices, weights, keep_locked=True, totals=None):
     skipped = []
     count = len(obj.data.vertices)
     everyone = list(range(count))
+    # Every (vertex, slot) with units, in row-major order, then for each
+    # digit sorted stably by (bone, digit): one sort a digit for all bones,
+    # the same calls, in the same order, as bone by bone.
+    rows, slots = np.nonzero(units > 0)
+    bones = indices[rows, slots].astype(np.int64)
+    values = units[rows, slots]
+    passes = []
+    for digits, shift, mode in ((values >> _DIGIT, _DIGIT, 'REPLACE'),
+                                (values & ((1 << _DIGIT) - 1), 0, 'ADD')):
+        key = bones * (1 << (_BITS - _DIGIT + 1)) + digits
+        order = np.argsort(key, kind="stable")
+        sorted_key = key[order]
+        cuts = np.r_[0, np.flatnonzero(np.diff(sorted_key)) + 1, len(order)]
+        passes.append((rows[order].tolist(), sorted_key[cuts[:-1]].tolist(), cuts.tolist(),
+                       shift, mode))
+    # For each pass and bone, the range of its runs.
+    per_bone = []
+    for sorted_rows, run_keys, cuts, shift, mode in passes:
+        run_bone = np.asarray(run_keys, dtype=np.int64) >> (_BITS - _DIGIT + 1)
+        per_bone.append(np.searchsorted(run_bone, np.arange(len(names) + 1)).tolist())
+    mask = (1 << (_BITS - _DIGIT + 1)) - 1
     for b, name in enumerate(names):
         group = obj.vertex_groups.get(name)
         if group is not None and group.lock_weight and keep_locked:
@@ -142,22 +163,14 @@ def write_groups(obj, names, indices, weights, keep_locked=True, totals=None):
             group = obj.vertex_groups.new(name=name)
         else:
             group.remove(everyone)
-        mask = indices == b
-        rows, slots = np.nonzero(mask & (units > 0))
-        if len(rows) == 0:
-            continue
-        values = units[rows, slots]
-        high, low = values >> _DIGIT, values & ((1 << _DIGIT) - 1)
         # high is 128 for a weight of one; a vertex with high == 0 gets its
         # first entry from the low digit's 'ADD' (which adds a missing vertex).
-        for digits, shift, mode in ((high, _DIGIT, 'REPLACE'), (low, 0, 'ADD')):
-            order = np.argsort(digits, kind="stable")
-            sorted_digits, sorted_rows = digits[order], rows[order].tolist()
-            cuts = np.r_[0, np.flatnonzero(np.diff(sorted_digits)) + 1, len(order)].tolist()
-            for start, end in zip(cuts[:-1], cuts[1:]):
-                digit = int(sorted_digits[start])
+        for (sorted_rows, run_keys, cuts, shift, mode), runs in zip(passes, per_bone):
+            for j in range(runs[b], runs[b + 1]):
+                digit = run_keys[j] & mask
                 if digit:
-                    group.add(sorted_rows[start:end], float(digit << shift) / _QUANTUM, mode)
+                    group.add(sorted_rows[cuts[j]:cuts[j + 1]], float(digit << shift) / _QUANTUM,
+                              mode)
     return skipped
 
 
