@@ -647,19 +647,11 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
         nearest[v] = -1;
         tie_count[v] = 0;
         const double limit = mindist * (1 + 1e-4) + 1e-12 * diag;
-        // Bones meeting at a joint share its point: one ray for each point.
-        int32_t last = -1;
-        bool last_blocked = false;
         for (int32_t b = 0; b < nb && tie_count[v] < kTies; ++b) {
           if (dist[b] > limit) continue;
-          if (use_visibility) {
-            if (last < 0 || closest[b] != closest[last]) {
-              last_blocked = bvh.blocked(p[v], sub(closest[b], p[v]), 1e-6, 1.0 - 1e-6,
-                                         static_cast<int32_t>(v));
-              last = b;
-            }
-            if (last_blocked) continue;
-          }
+          if (use_visibility && bvh.blocked(p[v], sub(closest[b], p[v]), 1e-6, 1.0 - 1e-6,
+                                            static_cast<int32_t>(v)))
+            continue;
           if (nearest[v] < 0) nearest[v] = b;
           ties[static_cast<size_t>(v) * kTies + tie_count[v]++] = b;
         }
