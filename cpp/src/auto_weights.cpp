@@ -216,22 +216,19 @@ struct Bvh {
     return inner;
   }
 
-  // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis
-  // (infinite where d is zero: that axis then tests o alone).
+  // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis,
+  // without branches. Where d is zero inv is 1e300, not infinite: that axis
+  // then passes when o is within the box (a <= 0 <= b) and fails when it is
+  // outside by more than 1e-300, as the test of o alone would (nearer than
+  // that it passes: a box is only ever accepted more, never less).
   static bool segment_box(const Vec3& o, const Vec3& inv, const float* lo, const float* hi) {
     double t0 = 0.0, t1 = 1.0;
     for (int c = 0; c < 3; ++c) {
-      if (std::isinf(inv[c])) {
-        if (o[c] < lo[c] || o[c] > hi[c]) return false;
-        continue;
-      }
-      double a = (double(lo[c]) - o[c]) * inv[c], b = (double(hi[c]) - o[c]) * inv[c];
-      if (a > b) std::swap(a, b);
-      t0 = std::max(t0, a);
-      t1 = std::min(t1, b);
-      if (t0 > t1) return false;
+      const double a = (double(lo[c]) - o[c]) * inv[c], b = (double(hi[c]) - o[c]) * inv[c];
+      t0 = std::max(t0, std::min(a, b));
+      t1 = std::min(t1, std::max(a, b));
     }
-    return true;
+    return t0 <= t1;
   }
 
   // Whether the segment o + t d, t in (tmin, tmax), crosses a triangle that
@@ -240,7 +237,7 @@ struct Bvh {
     if (ordered.empty()) return false;
     Vec3 inv;
     for (int c = 0; c < 3; ++c)
-      inv[c] = std::abs(d[c]) < 1e-300 ? std::numeric_limits<double>::infinity() : 1.0 / d[c];
+      inv[c] = std::abs(d[c]) < 1e-300 ? 1e300 : 1.0 / d[c];
     auto leaf_hit = [&](const Child& leaf) {
       for (int32_t i = leaf.index; i < leaf.index + leaf.count; ++i) {
         const Tri& tr = ordered[i];
