@@ -137,12 +137,14 @@ def write_groups(obj, names, indices, weights, keep_locked=True, totals=None):
     # digit sorted stably by (bone, digit): one sort a digit for all bones,
     # the same calls, in the same order, as bone by bone.
     rows, slots = np.nonzero(units > 0)
-    bones = indices[rows, slots].astype(np.int64)
-    values = units[rows, slots]
+    # uint16 keys while they fit (up to 255 bones): numpy sorts them stably by radix.
+    key_type = np.uint16 if len(names) < 256 else np.int64
+    bones = indices[rows, slots].astype(key_type)
+    values = units[rows, slots].astype(key_type)
     passes = []
     for digits, shift, mode in ((values >> _DIGIT, _DIGIT, 'REPLACE'),
                                 (values & ((1 << _DIGIT) - 1), 0, 'ADD')):
-        key = bones * (1 << (_BITS - _DIGIT + 1)) + digits
+        key = bones * key_type(1 << (_BITS - _DIGIT + 1)) + digits
         order = np.argsort(key, kind="stable")
         sorted_key = key[order]
         cuts = np.r_[0, np.flatnonzero(np.diff(sorted_key)) + 1, len(order)]
