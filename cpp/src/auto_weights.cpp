@@ -216,12 +216,26 @@ struct Bvh {
     return inner;
   }
 
-  // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis,
-  // without branches. Where d is zero inv is 1e300, not infinite: that axis
-  // then passes when o is within the box (a <= 0 <= b) and fails when it is
-  // outside by more than 1e-300, as the test of o alone would (nearer than
-  // that it passes: a box is only ever accepted more, never less).
+  // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis
+  // (infinite where d is zero: that axis then tests o alone).
   static bool segment_box(const Vec3& o, const Vec3& inv, const float* lo, const float* hi) {
+    double t0 = 0.0, t1 = 1.0;
+    for (int c = 0; c < 3; ++c) {
+      if (std::isinf(inv[c])) {
+        if (o[c] < lo[c] || o[c] > hi[c]) return false;
+        continue;
+      }
+      double a = (double(lo[c]) - o[c]) * inv[c], b = (double(hi[c]) - o[c]) * inv[c];
+      if (a > b) std::swap(a, b);
+      t0 = std::max(t0, a);
+      t1 = std::min(t1, b);
+      if (t0 > t1) return false;
+    }
+    return true;
+  }
+  // The same when no inv is infinite (almost every segment), without
+  // branches: the same bounds, tested once at the end.
+  static bool segment_box_finite(const Vec3& o, const Vec3& inv, const float* lo, const float* hi) {
     double t0 = 0.0, t1 = 1.0;
     for (int c = 0; c < 3; ++c) {
       const double a = (double(lo[c]) - o[c]) * inv[c], b = (double(hi[c]) - o[c]) * inv[c];
@@ -237,7 +251,11 @@ struct Bvh {
     if (ordered.empty()) return false;
     Vec3 inv;
     for (int c = 0; c < 3; ++c)
-      inv[c] = std::abs(d[c]) < 1e-300 ? 1e300 : 1.0 / d[c];
+      inv[c] = std::abs(d[c]) < 1e-300 ? std::numeric_limits<double>::infinity() : 1.0 / d[c];
+    const bool finite = !std::isinf(inv[0]) && !std::isinf(inv[1]) && !std::isinf(inv[2]);
+    auto box = [&](const float* lo, const float* hi) {
+      return finite ? segment_box_finite(o, inv, lo, hi) : segment_box(o, inv, lo, hi);
+    };
     auto leaf_hit = [&](const Child& leaf) {
       for (int32_t i = leaf.index; i < leaf.index + leaf.count; ++i) {
         const Tri& tr = ordered[i];
@@ -246,7 +264,7 @@ struct Bvh {
       }
       return false;
     };
-    if (!segment_box(o, inv, root.lo, root.hi)) return false;
+    if (!box(root.lo, root.hi)) return false;
     if (root.count > 0) return leaf_hit(root);
     int32_t stack[128];
     int32_t top = 0;
@@ -254,7 +272,7 @@ struct Bvh {
     while (top) {
       const Node& n = nodes[stack[--top]];
       for (const Child& c : n.c) {
-        if (!segment_box(o, inv, c.lo, c.hi)) continue;
+        if (!box(c.lo, c.hi)) continue;
         if (c.count > 0) {
           if (leaf_hit(c)) return true;
         } else if (top < 128) {
