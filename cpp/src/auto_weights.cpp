@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
+#include <thread>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -600,6 +602,43 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   }
 
   mark("triangles");
+  // The elimination order (AMD) and the factor's structure depend only on
+  // the matrix's pattern: every triangle edge and the diagonal when every
+  // piece of the mesh sees a bone (the usual case). That analysis runs on its
+  // own thread while the bones' visibility is found, and is kept if no piece
+  // turns out hidden (else the matrix's pattern differs: analysed again).
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+  std::exception_ptr analysis_error;
+  const int32_t solve_threads = d.threads > 0 ? d.threads : default_thread_count();
+  std::thread analysis;
+  auto analyse_full_pattern = [&] {
+    try {
+      std::vector<Eigen::Triplet<double>> pattern;
+      pattern.reserve(3 * tris.size() + n);
+      for (const auto& tr : tris)
+        for (int c = 0; c < 3; ++c) {
+          const int32_t i = tr[(c + 1) % 3], j = tr[(c + 2) % 3];
+          pattern.emplace_back(std::max(i, j), std::min(i, j), 1.0);
+        }
+      for (int32_t v = 0; v < n; ++v) pattern.emplace_back(v, v, 1.0);
+      Eigen::SparseMatrix<double> P(n, n);
+      P.setFromTriplets(pattern.begin(), pattern.end());
+      solver.analyzePattern(P);
+    } catch (...) {
+      analysis_error = std::current_exception();
+    }
+  };
+  if (solve_threads > 1) {
+    analysis = std::thread(analyse_full_pattern);
+  } else {
+    analyse_full_pattern();
+  }
+  struct Join {  // joined on every way out, exceptions included
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  } join_analysis{analysis};
   // --- nearest visible bone per vertex -----------------------------------------
   std::vector<Vec3> heads(nb), tails(nb);
   for (int32_t b = 0; b < nb; ++b) {
@@ -649,7 +688,8 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   std::vector<int32_t> ties(static_cast<size_t>(n) * kTies, -1);
   std::vector<int32_t> tie_count(n, 0);
   auto find_heat = [&](bool use_visibility) {
-    parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
+    // Blocks claimed as threads finish (the analysis thread may hold a core).
+    parallel_for_blocks(n, 1024, 1024, d.threads, [&](int64_t begin, int64_t end) {
       std::vector<double> dist(nb);
       std::vector<Vec3> closest(nb);
       for (int64_t v = begin; v < end; ++v) {
@@ -744,8 +784,13 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   entries.clear();
   entries.shrink_to_fit();
   mark("matrix");
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
-  solver.compute(A);
+  if (analysis.joinable()) analysis.join();
+  if (analysis_error) std::rethrow_exception(analysis_error);
+  if (report.hidden_components > 0) {
+    solver.compute(A);
+  } else {
+    solver.factorize(A);
+  }
   if (solver.info() != Eigen::Success)
     throw InvalidArgument("positions: the heat system could not be factored");
 
