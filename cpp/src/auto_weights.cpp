@@ -70,6 +70,17 @@ struct Grid {
   }
 };
 
+// 21 bits spread to every third bit of 63 (a Morton code's axis).
+uint64_t spread_bits(uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
 // A bounding volume hierarchy over triangles for segment queries. Each node
 // holds its two children's boxes (float, rounded outwards, so a box test
 // never rejects what the double box would accept: the triangles tested are a
@@ -131,22 +142,13 @@ struct Bvh {
           lo[k] = std::min(lo[k], c[k]);
           hi[k] = std::max(hi[k], c[k]);
         }
-      auto spread = [](uint64_t x) {  // 21 bits to every third of 63
-        x &= 0x1fffff;
-        x = (x | x << 32) & 0x1f00000000ffffULL;
-        x = (x | x << 16) & 0x1f0000ff0000ffULL;
-        x = (x | x << 8) & 0x100f00f00f00f00fULL;
-        x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-        x = (x | x << 2) & 0x1249249249249249ULL;
-        return x;
-      };
       std::vector<std::pair<uint64_t, int32_t>> keyed(t.size());
       for (size_t i = 0; i < t.size(); ++i) {
         uint64_t code = 0;
         for (int k = 0; k < 3; ++k) {
           const double span = hi[k] - lo[k];
           const double f = span > 0 ? (centroids[i][k] - lo[k]) / span : 0.0;
-          code |= spread(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
+          code |= spread_bits(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
         }
         keyed[i] = {code, static_cast<int32_t>(i)};
       }
@@ -687,12 +689,29 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   constexpr int kTies = 8;
   std::vector<int32_t> ties(static_cast<size_t>(n) * kTies, -1);
   std::vector<int32_t> tie_count(n, 0);
+  // The vertices in Morton order of their positions: neighbouring rays in a
+  // block meet the same nodes of the tree.
+  std::vector<int32_t> ray_order(n);
+  {
+    std::vector<std::pair<uint64_t, int32_t>> keyed(n);
+    for (int32_t v = 0; v < n; ++v) {
+      uint64_t code = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double f = (p[v][k] - lo[k]) / std::max(hi[k] - lo[k], 1e-300);
+        code |= spread_bits(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
+      }
+      keyed[v] = {code, v};
+    }
+    std::sort(keyed.begin(), keyed.end());
+    for (int32_t v = 0; v < n; ++v) ray_order[v] = keyed[v].second;
+  }
   auto find_heat = [&](bool use_visibility) {
     // Blocks claimed as threads finish (the analysis thread may hold a core).
     parallel_for_blocks(n, 1024, 1024, d.threads, [&](int64_t begin, int64_t end) {
       std::vector<double> dist(nb);
       std::vector<Vec3> closest(nb);
-      for (int64_t v = begin; v < end; ++v) {
+      for (int64_t i = begin; i < end; ++i) {
+        const int64_t v = ray_order[i];
         double mindist = 1e300;
         for (int32_t b = 0; b < nb; ++b) {
           dist[b] = source_distance(v, b, &closest[b]);
