@@ -3,6 +3,11 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <thread>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -65,17 +70,54 @@ struct Grid {
   }
 };
 
-// A bounding volume hierarchy over triangles for segment queries.
+// 21 bits spread to every third bit of 63 (a Morton code's axis).
+uint64_t spread_bits(uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
+// A bounding volume hierarchy over triangles for segment queries. Each node
+// holds its two children's boxes (float, rounded outwards, so a box test
+// never rejects what the double box would accept: the triangles tested are a
+// superset, the triangle test is the same double one), 64 bytes: one cache
+// line a node, both children tested before descending. The triangles are
+// stored in the tree's order with their edges (a, b - a, c - a) in double.
 struct Bvh {
+  struct Child {
+    float lo[3], hi[3];
+    int32_t index = -1;  // count > 0: first triangle of a leaf; else the node
+    int32_t count = 0;
+  };
   struct Node {
-    Vec3 lo, hi;
-    int32_t left = -1, right = -1, first = 0, count = 0;
+    Child c[2];
+  };
+  struct Tri {
+    Vec3 a, e1, e2;
+    int32_t v[3];
   };
   std::vector<Node> nodes;
+  std::vector<Tri> ordered;
+  Child root;
   std::vector<int32_t> order;
   std::vector<Vec3> centroids;
+  std::vector<uint64_t> codes;  // Morton codes, in `order`
+  std::vector<std::array<Vec3, 2>> boxes;  // per triangle, in double
   const std::vector<Vec3>* p = nullptr;
   const std::vector<std::array<int32_t, 3>>* tris = nullptr;
+
+  static float down(double x) {
+    float f = static_cast<float>(x);
+    return static_cast<double>(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+  }
+  static float up(double x) {
+    float f = static_cast<float>(x);
+    return static_cast<double>(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+  }
 
   void build(const std::vector<Vec3>& positions, const std::vector<std::array<int32_t, 3>>& t) {
     p = &positions;
@@ -83,56 +125,111 @@ struct Bvh {
     order.resize(t.size());
     std::iota(order.begin(), order.end(), 0);
     centroids.resize(t.size());
-    for (size_t i = 0; i < t.size(); ++i)
-      centroids[i] = scale(add(add(positions[t[i][0]], positions[t[i][1]]), positions[t[i][2]]), 1.0 / 3.0);
+    boxes.resize(t.size());
+    for (size_t i = 0; i < t.size(); ++i) {
+      const Vec3 &a = positions[t[i][0]], &b = positions[t[i][1]], &c = positions[t[i][2]];
+      centroids[i] = scale(add(add(a, b), c), 1.0 / 3.0);
+      for (int k = 0; k < 3; ++k) {
+        boxes[i][0][k] = std::min({a[k], b[k], c[k]});
+        boxes[i][1][k] = std::max({a[k], b[k], c[k]});
+      }
+    }
+    // Triangles in Morton order of their centroids (21 bits an axis).
+    {
+      Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+      for (const Vec3& c : centroids)
+        for (int k = 0; k < 3; ++k) {
+          lo[k] = std::min(lo[k], c[k]);
+          hi[k] = std::max(hi[k], c[k]);
+        }
+      std::vector<std::pair<uint64_t, int32_t>> keyed(t.size());
+      for (size_t i = 0; i < t.size(); ++i) {
+        uint64_t code = 0;
+        for (int k = 0; k < 3; ++k) {
+          const double span = hi[k] - lo[k];
+          const double f = span > 0 ? (centroids[i][k] - lo[k]) / span : 0.0;
+          code |= spread_bits(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
+        }
+        keyed[i] = {code, static_cast<int32_t>(i)};
+      }
+      std::sort(keyed.begin(), keyed.end());
+      codes.resize(t.size());
+      for (size_t i = 0; i < t.size(); ++i) {
+        codes[i] = keyed[i].first;
+        order[i] = keyed[i].second;
+      }
+    }
     nodes.clear();
-    nodes.reserve(2 * t.size() + 1);
-    if (!t.empty()) build_node(0, static_cast<int32_t>(t.size()));
+    nodes.reserve(t.size() + 1);
+    if (!t.empty()) root = build_node(0, static_cast<int32_t>(t.size()));
+    codes.clear();
+    codes.shrink_to_fit();
+    ordered.resize(t.size());
+    for (size_t i = 0; i < t.size(); ++i) {
+      const auto& tr = t[order[i]];
+      const Vec3& a = positions[tr[0]];
+      ordered[i] = {a, sub(positions[tr[1]], a), sub(positions[tr[2]], a), {tr[0], tr[1], tr[2]}};
+    }
+    centroids.clear();
+    centroids.shrink_to_fit();
+    boxes.clear();
+    boxes.shrink_to_fit();
   }
 
-  int32_t build_node(int32_t first, int32_t count) {
-    Node n;
-    n.lo = {1e300, 1e300, 1e300};
-    n.hi = {-1e300, -1e300, -1e300};
-    for (int32_t i = first; i < first + count; ++i)
-      for (int k = 0; k < 3; ++k) {
-        const Vec3& v = (*p)[(*tris)[order[i]][k]];
-        for (int c = 0; c < 3; ++c) {
-          n.lo[c] = std::min(n.lo[c], v[c]);
-          n.hi[c] = std::max(n.hi[c], v[c]);
-        }
-      }
-    const int32_t index = static_cast<int32_t>(nodes.size());
-    nodes.push_back(n);
+  // Builds [first, first + count) of `order`; returns its box and where it is.
+  Child build_node(int32_t first, int32_t count) {
     if (count <= 4) {
-      nodes[index].first = first;
-      nodes[index].count = count;
-      return index;
+      Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+      for (int32_t i = first; i < first + count; ++i)
+        for (int c = 0; c < 3; ++c) {
+          lo[c] = std::min(lo[c], boxes[order[i]][0][c]);
+          hi[c] = std::max(hi[c], boxes[order[i]][1][c]);
+        }
+      Child leaf;
+      for (int c = 0; c < 3; ++c) {
+        leaf.lo[c] = down(lo[c]);
+        leaf.hi[c] = up(hi[c]);
+      }
+      leaf.index = first;
+      leaf.count = count;
+      return leaf;
     }
-    int axis = 0;
-    const Vec3 ext = sub(n.hi, n.lo);
-    if (ext[1] > ext[axis]) axis = 1;
-    if (ext[2] > ext[axis]) axis = 2;
-    const int32_t mid = first + count / 2;
-    std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
-                     [&](int32_t a, int32_t b) { return centroids[a][axis] < centroids[b][axis]; });
-    const int32_t l = build_node(first, mid - first);
-    const int32_t r = build_node(mid, first + count - mid);
-    nodes[index].left = l;
-    nodes[index].right = r;
-    return index;
+    // Split where the highest bit of the Morton codes changes (an octree
+    // cell's halves); identical codes at the middle.
+    const uint64_t c0 = codes[first], c1 = codes[first + count - 1];
+    int32_t mid = first + count / 2;
+    if (c0 != c1) {
+      const uint64_t bit = uint64_t(1) << (63 - __builtin_clzll(c0 ^ c1));
+      mid = static_cast<int32_t>(
+          std::partition_point(codes.begin() + first, codes.begin() + first + count,
+                               [&](uint64_t c) { return (c & bit) == 0; }) - codes.begin());
+    }
+    const int32_t index = static_cast<int32_t>(nodes.size());
+    nodes.emplace_back();
+    const Child l = build_node(first, mid - first);
+    const Child r = build_node(mid, first + count - mid);
+    nodes[index].c[0] = l;
+    nodes[index].c[1] = r;
+    Child inner;
+    for (int c = 0; c < 3; ++c) {
+      inner.lo[c] = std::min(l.lo[c], r.lo[c]);
+      inner.hi[c] = std::max(l.hi[c], r.hi[c]);
+    }
+    inner.index = index;
+    inner.count = 0;
+    return inner;
   }
 
   // Slab test of the segment o + t d, t in [0, 1], with inv = 1 / d per axis
   // (infinite where d is zero: that axis then tests o alone).
-  static bool segment_box(const Vec3& o, const Vec3& inv, const Vec3& lo, const Vec3& hi) {
+  static bool segment_box(const Vec3& o, const Vec3& inv, const float* lo, const float* hi) {
     double t0 = 0.0, t1 = 1.0;
     for (int c = 0; c < 3; ++c) {
       if (std::isinf(inv[c])) {
         if (o[c] < lo[c] || o[c] > hi[c]) return false;
         continue;
       }
-      double a = (lo[c] - o[c]) * inv[c], b = (hi[c] - o[c]) * inv[c];
+      double a = (double(lo[c]) - o[c]) * inv[c], b = (double(hi[c]) - o[c]) * inv[c];
       if (a > b) std::swap(a, b);
       t0 = std::max(t0, a);
       t1 = std::min(t1, b);
@@ -140,39 +237,60 @@ struct Bvh {
     }
     return true;
   }
+  // The same when no inv is infinite (almost every segment), without
+  // branches: the same bounds, tested once at the end.
+  static bool segment_box_finite(const Vec3& o, const Vec3& inv, const float* lo, const float* hi) {
+    double t0 = 0.0, t1 = 1.0;
+    for (int c = 0; c < 3; ++c) {
+      const double a = (double(lo[c]) - o[c]) * inv[c], b = (double(hi[c]) - o[c]) * inv[c];
+      t0 = std::max(t0, std::min(a, b));
+      t1 = std::min(t1, std::max(a, b));
+    }
+    return t0 <= t1;
+  }
 
   // Whether the segment o + t d, t in (tmin, tmax), crosses a triangle that
   // does not use vertex `skip`.
   bool blocked(const Vec3& o, const Vec3& d, double tmin, double tmax, int32_t skip) const {
-    if (nodes.empty()) return false;
+    if (ordered.empty()) return false;
     Vec3 inv;
     for (int c = 0; c < 3; ++c)
       inv[c] = std::abs(d[c]) < 1e-300 ? std::numeric_limits<double>::infinity() : 1.0 / d[c];
+    const bool finite = !std::isinf(inv[0]) && !std::isinf(inv[1]) && !std::isinf(inv[2]);
+    auto box = [&](const float* lo, const float* hi) {
+      return finite ? segment_box_finite(o, inv, lo, hi) : segment_box(o, inv, lo, hi);
+    };
+    auto leaf_hit = [&](const Child& leaf) {
+      for (int32_t i = leaf.index; i < leaf.index + leaf.count; ++i) {
+        const Tri& tr = ordered[i];
+        if (tr.v[0] == skip || tr.v[1] == skip || tr.v[2] == skip) continue;
+        if (hits(o, d, tr, tmin, tmax)) return true;
+      }
+      return false;
+    };
+    if (!box(root.lo, root.hi)) return false;
+    if (root.count > 0) return leaf_hit(root);
     int32_t stack[128];
     int32_t top = 0;
-    stack[top++] = 0;
+    stack[top++] = root.index;
     while (top) {
       const Node& n = nodes[stack[--top]];
-      if (!segment_box(o, inv, n.lo, n.hi)) continue;
-      if (n.left < 0) {
-        for (int32_t i = n.first; i < n.first + n.count; ++i) {
-          const auto& tr = (*tris)[order[i]];
-          if (tr[0] == skip || tr[1] == skip || tr[2] == skip) continue;
-          if (hits(o, d, tr, tmin, tmax)) return true;
+      for (const Child& c : n.c) {
+        if (!box(c.lo, c.hi)) continue;
+        if (c.count > 0) {
+          if (leaf_hit(c)) return true;
+        } else if (top < 128) {
+          stack[top++] = c.index;
         }
-      } else if (top < 126) {
-        stack[top++] = n.left;
-        stack[top++] = n.right;
       }
     }
     return false;
   }
 
-  bool hits(const Vec3& o, const Vec3& d, const std::array<int32_t, 3>& tr, double tmin,
-            double tmax) const {
+  static bool hits(const Vec3& o, const Vec3& d, const Tri& tr, double tmin, double tmax) {
     // Moller-Trumbore.
-    const Vec3& a = (*p)[tr[0]];
-    const Vec3 e1 = sub((*p)[tr[1]], a), e2 = sub((*p)[tr[2]], a);
+    const Vec3& a = tr.a;
+    const Vec3 &e1 = tr.e1, &e2 = tr.e2;
     const Vec3 h = cross(d, e2);
     const double det = dot(e1, h);
     if (std::abs(det) < 1e-30) return false;
@@ -203,16 +321,30 @@ std::vector<Vec3> oriented_normals(const std::vector<Vec3>& p,
     int32_t tri;
     int8_t forward;  // the edge runs from its lower to its higher vertex in this triangle
   };
-  std::vector<Half> halves;
-  halves.reserve(3 * nt);
-  for (size_t t = 0; t < nt; ++t)
-    for (int c = 0; c < 3; ++c) {
-      const int32_t a = tris[t][c], b = tris[t][(c + 1) % 3];
-      const int64_t lo = std::min(a, b), hi = std::max(a, b);
-      halves.push_back({(lo << 32) | hi, static_cast<int32_t>(t), static_cast<int8_t>(a < b)});
-    }
-  std::sort(halves.begin(), halves.end(),
-            [](const Half& x, const Half& y) { return x.key < y.key || (x.key == y.key && x.tri < y.tri); });
+  // Sorted by (edge, triangle): counted into buckets by the edge's lower
+  // vertex (in triangle order), then each small bucket sorted by the higher
+  // one, stably (the order std::sort by (key, tri) gives, without its cost).
+  std::vector<Half> halves(3 * nt);
+  {
+    std::vector<int32_t> start(p.size() + 1, 0);
+    for (size_t t = 0; t < nt; ++t)
+      for (int c = 0; c < 3; ++c) ++start[std::min(tris[t][c], tris[t][(c + 1) % 3]) + 1];
+    for (size_t v = 0; v < p.size(); ++v) start[v + 1] += start[v];
+    std::vector<int32_t> fill(start.begin(), start.end() - 1);
+    for (size_t t = 0; t < nt; ++t)
+      for (int c = 0; c < 3; ++c) {
+        const int32_t a = tris[t][c], b = tris[t][(c + 1) % 3];
+        const int64_t lo = std::min(a, b), hi = std::max(a, b);
+        halves[fill[lo]++] = {(lo << 32) | hi, static_cast<int32_t>(t), static_cast<int8_t>(a < b)};
+      }
+    for (size_t v = 0; v < p.size(); ++v)
+      for (int32_t i = start[v] + 1; i < start[v + 1]; ++i) {
+        const Half x = halves[i];
+        int32_t j = i;
+        for (; j > start[v] && halves[j - 1].key > x.key; --j) halves[j] = halves[j - 1];
+        halves[j] = x;
+      }
+  }
   // Neighbours across edges (each half linked to the first one of its edge),
   // as (triangle, same direction) lists in one array.
   std::vector<std::array<int32_t, 3>> links;
@@ -325,10 +457,24 @@ void validate(const AutoWeightsDesc& d, const int32_t* out_bones, const float* o
   }
 }
 
+// Phase times on stderr when SKINKIT_AUTO_WEIGHTS_TIMES is set (profiling).
+struct PhaseTimer {
+  bool on = std::getenv("SKINKIT_AUTO_WEIGHTS_TIMES") != nullptr;
+  std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+  void operator()(const char* phase) {
+    if (!on) return;
+    const auto now = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "auto_weights %-14s %.3f s\n", phase,
+                 std::chrono::duration<double>(now - last).count());
+    last = now;
+  }
+};
+
 }  // namespace
 
 AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bones,
                                        float* out_weights) {
+  PhaseTimer mark;
   validate(d, out_bones, out_weights);
   AutoWeightsReport report;
   const int32_t nv = d.num_vertices, nb = d.num_bones, k = d.max_influences;
@@ -419,6 +565,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   const int32_t n = static_cast<int32_t>(p.size());
   report.welded_vertices = nv - n;
 
+  mark("weld");
   // --- triangles, without degenerate ones ---------------------------------------
   std::vector<std::array<int32_t, 3>> tris;
   tris.reserve(d.num_triangles);
@@ -456,6 +603,44 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     report.components = static_cast<int32_t>(ids.size());
   }
 
+  mark("triangles");
+  // The elimination order (AMD) and the factor's structure depend only on
+  // the matrix's pattern: every triangle edge and the diagonal when every
+  // piece of the mesh sees a bone (the usual case). That analysis runs on its
+  // own thread while the bones' visibility is found, and is kept if no piece
+  // turns out hidden (else the matrix's pattern differs: analysed again).
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+  std::exception_ptr analysis_error;
+  const int32_t solve_threads = d.threads > 0 ? d.threads : default_thread_count();
+  std::thread analysis;
+  auto analyse_full_pattern = [&] {
+    try {
+      std::vector<Eigen::Triplet<double>> pattern;
+      pattern.reserve(3 * tris.size() + n);
+      for (const auto& tr : tris)
+        for (int c = 0; c < 3; ++c) {
+          const int32_t i = tr[(c + 1) % 3], j = tr[(c + 2) % 3];
+          pattern.emplace_back(std::max(i, j), std::min(i, j), 1.0);
+        }
+      for (int32_t v = 0; v < n; ++v) pattern.emplace_back(v, v, 1.0);
+      Eigen::SparseMatrix<double> P(n, n);
+      P.setFromTriplets(pattern.begin(), pattern.end());
+      solver.analyzePattern(P);
+    } catch (...) {
+      analysis_error = std::current_exception();
+    }
+  };
+  if (solve_threads > 1) {
+    analysis = std::thread(analyse_full_pattern);
+  } else {
+    analyse_full_pattern();
+  }
+  struct Join {  // joined on every way out, exceptions included
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  } join_analysis{analysis};
   // --- nearest visible bone per vertex -----------------------------------------
   std::vector<Vec3> heads(nb), tails(nb);
   for (int32_t b = 0; b < nb; ++b) {
@@ -464,6 +649,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   }
   Bvh bvh;
   if (d.visibility) bvh.build(p, tris);
+  mark("bvh");
   // Blender's heat_source_distance (meshlaplacian.c): the distance to a bone
   // grows where the vertex normal turns away from it, d / (0.5 (cos + 1.001)),
   // so a vertex of a thin part (a finger, an ear, a tail) belongs to the bone
@@ -486,6 +672,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     });
     normals = oriented_normals(p, tris, component, report.components, to_bone);
   }
+  mark("normals");
   auto source_distance = [&](int64_t v, int32_t b, Vec3* closest) {
     *closest = closest_on_segment(p[v], heads[b], tails[b]);
     const Vec3 away = sub(p[v], *closest);
@@ -502,11 +689,29 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   constexpr int kTies = 8;
   std::vector<int32_t> ties(static_cast<size_t>(n) * kTies, -1);
   std::vector<int32_t> tie_count(n, 0);
+  // The vertices in Morton order of their positions: neighbouring rays in a
+  // block meet the same nodes of the tree.
+  std::vector<int32_t> ray_order(n);
+  {
+    std::vector<std::pair<uint64_t, int32_t>> keyed(n);
+    for (int32_t v = 0; v < n; ++v) {
+      uint64_t code = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double f = (p[v][k] - lo[k]) / std::max(hi[k] - lo[k], 1e-300);
+        code |= spread_bits(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
+      }
+      keyed[v] = {code, v};
+    }
+    std::sort(keyed.begin(), keyed.end());
+    for (int32_t v = 0; v < n; ++v) ray_order[v] = keyed[v].second;
+  }
   auto find_heat = [&](bool use_visibility) {
-    parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
+    // Blocks claimed as threads finish (the analysis thread may hold a core).
+    parallel_for_blocks(n, 1024, 1024, d.threads, [&](int64_t begin, int64_t end) {
       std::vector<double> dist(nb);
       std::vector<Vec3> closest(nb);
-      for (int64_t v = begin; v < end; ++v) {
+      for (int64_t i = begin; i < end; ++i) {
+        const int64_t v = ray_order[i];
         double mindist = 1e300;
         for (int32_t b = 0; b < nb; ++b) {
           dist[b] = source_distance(v, b, &closest[b]);
@@ -536,6 +741,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     report.visibility_ignored = 1;
     find_heat(false);
   }
+  mark("heat rays");
   // Components that see no bone are filled from the nearest weighted surface.
   std::vector<char> component_seen(report.components, 0);
   for (int32_t v = 0; v < n; ++v)
@@ -575,8 +781,8 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
       const int32_t i = tr[(c + 1) % 3], j = tr[(c + 2) % 3];
       if (!solved[i]) continue;  // whole components are in or out together
       const double w = 0.5 * cot[t][c] + 0.5 * graph;  // each edge is seen from two sides
-      entries.emplace_back(i, j, -w);
-      entries.emplace_back(j, i, -w);
+      // The lower triangle only: the factorization reads no other.
+      entries.emplace_back(std::max(i, j), std::min(i, j), -w);
       diagonal[i] += w;
       diagonal[j] += w;
     }
@@ -591,42 +797,98 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     const double value = solved[v] ? diagonal[v] + mass[v] * heat[v] * tie_count[v] : 1.0;
     entries.emplace_back(v, v, value);
   }
+  mark("laplacian");
   Eigen::SparseMatrix<double> A(n, n);
   A.setFromTriplets(entries.begin(), entries.end());
   entries.clear();
   entries.shrink_to_fit();
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
-  solver.compute(A);
+  mark("matrix");
+  if (analysis.joinable()) analysis.join();
+  if (analysis_error) std::rethrow_exception(analysis_error);
+  if (report.hidden_components > 0) {
+    solver.compute(A);
+  } else {
+    solver.factorize(A);
+  }
   if (solver.info() != Eigen::Success)
     throw InvalidArgument("positions: the heat system could not be factored");
 
-  // --- one solve per bone, in parallel -----------------------------------------
+  mark("factorize");
+  if (mark.on)
+    std::fprintf(stderr, "auto_weights n %d, nnz(A) %ld, nnz(L) %ld\n", n,
+                 static_cast<long>(A.nonZeros()), static_cast<long>(solver.matrixL().nestedExpression().nonZeros()));
+  // --- one solve for every bone --------------------------------------------------
+  // Eigen's multi-column solve sweeps the whole factor once per column (memory
+  // bound: at 60k vertices the factor is tens of MB). Here each sweep applies
+  // every entry of L to all the bones of a block at once (a vertex's bones
+  // contiguous), in Eigen's order of operations per column, so the result is
+  // the same, bit for bit: x = P^-1 L^-T D^-1 L^-1 P b.
   std::vector<float> w(static_cast<size_t>(n) * nb, 0.0f);  // vertex-major
   {
-    // All bones of a thread in one multi-column solve: the factor is read once
-    // per block of bones, not once per bone.
+    const auto& L = solver.matrixL().nestedExpression();  // strictly lower, CSC
+    const auto& D = solver.vectorD();
+    const auto& perm = solver.permutationP().indices();  // (P b)[perm[i]] = b[i]
+    const Eigen::Index* outer = nullptr;
+    std::vector<Eigen::Index> starts;
+    {
+      starts.resize(static_cast<size_t>(n) + 1);
+      for (int32_t j = 0; j < n; ++j) {
+        starts[j] = L.outerIndexPtr()[j];
+        starts[j + 1] = L.outerIndexPtr()[j] +
+                        (L.isCompressed() ? L.outerIndexPtr()[j + 1] - L.outerIndexPtr()[j]
+                                          : L.innerNonZeroPtr()[j]);
+      }
+      outer = starts.data();
+    }
+    const auto* inner = L.innerIndexPtr();
+    const double* value = L.valuePtr();
     const int64_t threads = std::max<int64_t>(1, std::min<int64_t>(nb, default_thread_count()));
     const int64_t per = (nb + threads - 1) / threads;
     parallel_for(threads, 1, d.threads, [&](int64_t begin, int64_t end) {
       for (int64_t block = begin; block < end; ++block) {
         const int64_t b0 = block * per, b1 = std::min<int64_t>(nb, b0 + per);
         if (b0 >= b1) continue;
-        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, b1 - b0);
+        const int64_t width = b1 - b0;
+        std::vector<double> x(static_cast<size_t>(n) * width, 0.0);  // permuted, row-major
         for (int32_t v = 0; v < n; ++v) {
           if (!solved[v]) continue;
           const int32_t* t = &ties[static_cast<size_t>(v) * kTies];
+          double* row = &x[static_cast<size_t>(perm[v]) * width];
           for (int j = 0; j < tie_count[v]; ++j)
-            if (t[j] >= b0 && t[j] < b1) rhs(v, t[j] - b0) = mass[v] * heat[v];
+            if (t[j] >= b0 && t[j] < b1) row[t[j] - b0] = mass[v] * heat[v];
         }
-        const Eigen::MatrixXd x = solver.solve(rhs);
-        for (int32_t v = 0; v < n; ++v)
+        for (int32_t j = 0; j < n; ++j) {  // L y = P b
+          const double* xj = &x[static_cast<size_t>(j) * width];
+          for (Eigen::Index q = outer[j]; q < outer[j + 1]; ++q) {
+            double* xi = &x[static_cast<size_t>(inner[q]) * width];
+            const double l = value[q];
+            for (int64_t c = 0; c < width; ++c) xi[c] -= xj[c] * l;
+          }
+        }
+        for (int32_t j = 0; j < n; ++j) {  // D z = y
+          const double inv = 1.0 / D[j];
+          double* xj = &x[static_cast<size_t>(j) * width];
+          for (int64_t c = 0; c < width; ++c) xj[c] = inv * xj[c];
+        }
+        for (int32_t j = n - 1; j >= 0; --j) {  // L^T x = z
+          double* xj = &x[static_cast<size_t>(j) * width];
+          for (Eigen::Index q = outer[j]; q < outer[j + 1]; ++q) {
+            const double* xi = &x[static_cast<size_t>(inner[q]) * width];
+            const double l = value[q];
+            for (int64_t c = 0; c < width; ++c) xj[c] -= l * xi[c];
+          }
+        }
+        for (int32_t v = 0; v < n; ++v) {
+          const double* row = &x[static_cast<size_t>(perm[v]) * width];
           for (int64_t b = b0; b < b1; ++b)
             w[static_cast<size_t>(v) * nb + b] =
-                solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, x(v, b - b0)))) : 0.0f;
+                solved[v] ? static_cast<float>(std::min(1.0, std::max(0.0, row[b - b0]))) : 0.0f;
+        }
       }
     });
   }
 
+  mark("solves");
   // --- optional smoothing over edges -------------------------------------------
   if (d.smoothing > 0 && !tris.empty()) {
     std::vector<std::vector<int32_t>> ring(n);
@@ -706,6 +968,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     }
   }
 
+  mark("fill/smooth");
   // --- top K, normalized; back to the original vertices ---------------------------
   std::vector<int32_t> kb(static_cast<size_t>(n) * k);
   std::vector<float> kw(static_cast<size_t>(n) * k);
@@ -765,6 +1028,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     std::copy(&kw[static_cast<size_t>(wv) * k], &kw[static_cast<size_t>(wv) * k] + k,
               out_weights + static_cast<size_t>(v) * k);
   }
+  mark("top k");
   return report;
 }
 
