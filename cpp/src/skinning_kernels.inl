@@ -89,7 +89,9 @@ SK_INLINE void store3(float* p, v4 v) {
 // the 56 bytes a vertex moves) and do not evict the inputs from the caches.
 // The same bits as plain stores. stream_fence() ends a block's streaming.
 SK_INLINE void stream4(float* p, v4 v) {
-#if defined(__SSE__)
+#if defined(__clang__)
+  __builtin_nontemporal_store(v, reinterpret_cast<v4*>(p));
+#elif defined(__SSE__)
   __builtin_ia32_movntps(p, v);
 #else
   __builtin_memcpy(p, &v, sizeof v);
