@@ -68,6 +68,14 @@ struct Frame {
   bool moderate = true;  // finite, bounded inputs: finite outputs promised
 };
 
+// The largest row sum of the 3x3 linear part of a row-major 4x4.
+double norm_inf_linear(const double* m) {
+  double n = 0.0;
+  for (int r = 0; r < 3; ++r)
+    n = std::max(n, std::fabs(m[4 * r]) + std::fabs(m[4 * r + 1]) + std::fabs(m[4 * r + 2]));
+  return n;
+}
+
 double norm_inf(const double* m) {
   double n = 0.0;
   for (int r = 0; r < 3; ++r)
@@ -356,16 +364,25 @@ void op_vertex_matrices(FuzzedDataProvider& in, Target& t, bool& failed) {
   Outputs out(n3);
   FUZZ_CHECK(deform(t.skin, f, f.flags, out) == SKINKIT_OK);
   const double scale = frame_scale(t, f, out.positions);
+  // Both the maps and deform go through armature space in float (as
+  // Blender's modifier does): a rest position there is about |pre| (1 + |p|)
+  // large, and its rounding comes back through post's linear part. A space
+  // that moves a millimetre mesh a hundred units away and scales it by 20
+  // makes that 1e-4 of the mesh (regressions/fuzz_skin_ops/
+  // far-scaled-space-rounds-in-armature-space).
+  const double post_linear = f.post_null ? 1.0 : norm_inf_linear(f.post.get());
+  const double pre_norm = f.pre_null ? 1.0 : norm_inf(f.pre.get());
   for (int32_t v = 0; v < m.nv; ++v) {
     const float* a = &matrices[12 * size_t(v)];
     const float* p = &m.positions[3 * size_t(v)];
     double size = 0.0;
     for (int i = 0; i < 12; ++i) size = std::max(size, std::fabs(double(a[i])));
+    const double armature_rounding = 1e-6 * post_linear * pre_norm * (1.0 + fuzz::max_abs(p, 3));
     for (int r = 0; r < 3; ++r) {
       const double moved = double(a[4 * r]) * p[0] + double(a[4 * r + 1]) * p[1] +
                            double(a[4 * r + 2]) * p[2] + a[4 * r + 3];
       FUZZ_CHECK(std::fabs(moved - out.positions[3 * size_t(v) + r]) <=
-                 1e-4 * (scale + size * scale));
+                 1e-4 * (scale + size * scale) + armature_rounding);
     }
   }
 }
