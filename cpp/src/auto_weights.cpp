@@ -81,6 +81,29 @@ uint64_t spread_bits(uint64_t x) {
   return x;
 }
 
+// The points sorted by their Morton codes (21 bits an axis of their bounding
+// box): (code, index) pairs, nearby points nearby in the order.
+std::vector<std::pair<uint64_t, int32_t>> morton_sorted(const std::vector<Vec3>& points) {
+  Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (const Vec3& c : points)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], c[k]);
+      hi[k] = std::max(hi[k], c[k]);
+    }
+  std::vector<std::pair<uint64_t, int32_t>> keyed(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    uint64_t code = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double span = hi[k] - lo[k];
+      const double f = span > 0 ? (points[i][k] - lo[k]) / span : 0.0;
+      code |= spread_bits(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
+    }
+    keyed[i] = {code, static_cast<int32_t>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  return keyed;
+}
+
 // A bounding volume hierarchy over triangles for segment queries. Each node
 // holds its two children's boxes (float, rounded outwards, so a box test
 // never rejects what the double box would accept: the triangles tested are a
@@ -134,25 +157,9 @@ struct Bvh {
         boxes[i][1][k] = std::max({a[k], b[k], c[k]});
       }
     }
-    // Triangles in Morton order of their centroids (21 bits an axis).
+    // Triangles in Morton order of their centroids.
     {
-      Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-      for (const Vec3& c : centroids)
-        for (int k = 0; k < 3; ++k) {
-          lo[k] = std::min(lo[k], c[k]);
-          hi[k] = std::max(hi[k], c[k]);
-        }
-      std::vector<std::pair<uint64_t, int32_t>> keyed(t.size());
-      for (size_t i = 0; i < t.size(); ++i) {
-        uint64_t code = 0;
-        for (int k = 0; k < 3; ++k) {
-          const double span = hi[k] - lo[k];
-          const double f = span > 0 ? (centroids[i][k] - lo[k]) / span : 0.0;
-          code |= spread_bits(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
-        }
-        keyed[i] = {code, static_cast<int32_t>(i)};
-      }
-      std::sort(keyed.begin(), keyed.end());
+      const auto keyed = morton_sorted(centroids);
       codes.resize(t.size());
       for (size_t i = 0; i < t.size(); ++i) {
         codes[i] = keyed[i].first;
@@ -691,18 +698,10 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   std::vector<int32_t> tie_count(n, 0);
   // The vertices in Morton order of their positions: neighbouring rays in a
   // block meet the same nodes of the tree.
+  // (The order changes only which thread finds a vertex's heat, not the heat.)
   std::vector<int32_t> ray_order(n);
   {
-    std::vector<std::pair<uint64_t, int32_t>> keyed(n);
-    for (int32_t v = 0; v < n; ++v) {
-      uint64_t code = 0;
-      for (int k = 0; k < 3; ++k) {
-        const double f = (p[v][k] - lo[k]) / std::max(hi[k] - lo[k], 1e-300);
-        code |= spread_bits(static_cast<uint64_t>(std::min(1.0, std::max(0.0, f)) * 2097151.0)) << k;
-      }
-      keyed[v] = {code, v};
-    }
-    std::sort(keyed.begin(), keyed.end());
+    const auto keyed = morton_sorted(p);
     for (int32_t v = 0; v < n; ++v) ray_order[v] = keyed[v].second;
   }
   auto find_heat = [&](bool use_visibility) {
