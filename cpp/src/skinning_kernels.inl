@@ -214,6 +214,41 @@ SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* 
 }
 #endif
 
+// The blended map as two 8-lane halves (columns 0-1, columns 2-3), for the
+// 8-vertex steps that transpose eight of them: the same operations, in the
+// same order, as blend(). On AVX2 the halves are the accumulators
+// themselves: stored whole, the transpose's loads are forwarded from the
+// stores (two 16-byte stores read back by one 32-byte load are not).
+template <class Idx>
+SK_INLINE void blend_rows(const ColumnAffine* palette, const Idx* bones, const float* weights,
+                          int32_t k, v8& lo, v8& hi) {
+#if defined(__AVX512F__)
+  v16 acc = load16(palette[bones[0]]) * weights[0];
+  for (int32_t j = 1; j < k; ++j) acc += load16(palette[bones[j]]) * weights[j];
+  lo = __builtin_shufflevector(acc, acc, 0, 1, 2, 3, 4, 5, 6, 7);
+  hi = __builtin_shufflevector(acc, acc, 8, 9, 10, 11, 12, 13, 14, 15);
+#elif defined(__AVX__)
+  // Accumulated in locals (through the references, GCC copies the first
+  // entry to the destination and reads it back).
+  v8 l, h;
+  load8x2(palette[bones[0]], l, h);
+  l *= weights[0];
+  h *= weights[0];
+  for (int32_t j = 1; j < k; ++j) {
+    v8 a, b;
+    load8x2(palette[bones[j]], a, b);
+    l += a * weights[j];
+    h += b * weights[j];
+  }
+  lo = l;
+  hi = h;
+#else
+  const Mat m = blend(palette, bones, weights, k);
+  lo = __builtin_shufflevector(m.c0, m.c1, 0, 1, 2, 3, 4, 5, 6, 7);
+  hi = __builtin_shufflevector(m.c2, m.c3, 0, 1, 2, 3, 4, 5, 6, 7);
+#endif
+}
+
 SK_INLINE v8 load8(const DualQuatf& q) {
   v8 r;
   __builtin_memcpy(&r, &q, sizeof r);
@@ -354,38 +389,51 @@ SK_INLINE Soa3 transpose3(const v4* c) {
           __builtin_shufflevector(z[0], z[1], 0, 1, 2, 3, 4, 5, 6, 7)};
 }
 
-// Three 8-lane loads and six two-input shuffles (pure data movement: the
-// same values as 24 scalar loads, fewer instructions).
-SK_INLINE Soa3 load_soa(const float* p) {
-  v8 a, b, c;  // x0 y0 z0 x1 y1 z1 x2 y2 | z2 x3 y3 z3 x4 y4 z4 x5 | y5 z5 x6 y6 z6 x7 y7 z7
-  __builtin_memcpy(&a, p, sizeof a);
-  __builtin_memcpy(&b, p + 8, sizeof b);
-  __builtin_memcpy(&c, p + 16, sizeof c);
-  const v8 tx = __builtin_shufflevector(a, b, 0, 3, 6, 9, 12, 15, 0, 0);
-  const v8 ty = __builtin_shufflevector(a, b, 1, 4, 7, 10, 13, 0, 0, 0);
-  const v8 tz = __builtin_shufflevector(a, b, 2, 5, 8, 11, 14, 0, 0, 0);
-  return {__builtin_shufflevector(tx, c, 0, 1, 2, 3, 4, 5, 10, 13),
-          __builtin_shufflevector(ty, c, 0, 1, 2, 3, 4, 8, 11, 14),
-          __builtin_shufflevector(tz, c, 0, 1, 2, 3, 4, 9, 12, 15)};
+// x, y, z of 8 vertices from six 16-byte loads (the second three into the
+// upper halves) and five in-lane shuffles (vshufps); any two-input shuffle
+// across the halves would be a permute and a blend per output register.
+// Pure data movement: the same values as 24 scalar loads.
+SK_INLINE v8 load_halves(const float* lo, const float* hi) {
+  v4 a, b;
+  __builtin_memcpy(&a, lo, sizeof a);
+  __builtin_memcpy(&b, hi, sizeof b);
+  return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7);
 }
 
-// kStream: streaming stores (p 16-byte aligned).
+SK_INLINE Soa3 load_soa(const float* p) {
+  const v8 m03 = load_halves(p, p + 12);      // x0 y0 z0 x1 | x4 y4 z4 x5
+  const v8 m14 = load_halves(p + 4, p + 16);  // y1 z1 x2 y2 | y5 z5 x6 y6
+  const v8 m25 = load_halves(p + 8, p + 20);  // z2 x3 y3 z3 | z6 x7 y7 z7
+  const v8 xy = __builtin_shufflevector(m14, m25, 2, 3, 9, 10, 6, 7, 13, 14);  // x2 y2 x3 y3
+  const v8 yz = __builtin_shufflevector(m03, m14, 1, 2, 8, 9, 5, 6, 12, 13);   // y0 z0 y1 z1
+  return {__builtin_shufflevector(m03, xy, 0, 3, 8, 10, 4, 7, 12, 14),
+          __builtin_shufflevector(yz, xy, 0, 2, 9, 11, 4, 6, 13, 15),
+          __builtin_shufflevector(yz, m25, 1, 3, 8, 11, 5, 7, 12, 15)};
+}
+
+// The inverse of load_soa: five in-lane shuffles to the three registers
+// x0 y0 z0 x1 | x4 y4 z4 x5, y1 z1 x2 y2 | ..., z2 x3 y3 z3 | ..., then
+// six 16-byte stores (kStream: streaming stores, p 16-byte aligned), or
+// three 32-byte ones after three half swaps.
 template <bool kStream = false>
 SK_INLINE void store_soa(float* p, const Soa3& s) {
-  const v8 ta = __builtin_shufflevector(s.x, s.y, 0, 8, 0, 1, 9, 0, 2, 10);
-  const v8 tb = __builtin_shufflevector(s.x, s.y, 0, 3, 11, 0, 4, 12, 0, 5);
-  const v8 tc = __builtin_shufflevector(s.x, s.y, 13, 0, 6, 14, 0, 7, 15, 0);
-  const v8 a = __builtin_shufflevector(ta, s.z, 0, 1, 8, 3, 4, 9, 6, 7);
-  const v8 b = __builtin_shufflevector(tb, s.z, 10, 1, 2, 11, 4, 5, 12, 7);
-  const v8 c = __builtin_shufflevector(tc, s.z, 0, 13, 2, 3, 14, 5, 6, 15);
+  const v8 rxy = __builtin_shufflevector(s.x, s.y, 0, 2, 8, 10, 4, 6, 12, 14);  // x0 x2 y0 y2
+  const v8 ryz = __builtin_shufflevector(s.y, s.z, 1, 3, 9, 11, 5, 7, 13, 15);  // y1 y3 z1 z3
+  const v8 rzx = __builtin_shufflevector(s.z, s.x, 0, 2, 9, 11, 4, 6, 13, 15);  // z0 z2 x1 x3
+  const v8 r03 = __builtin_shufflevector(rxy, rzx, 0, 2, 8, 10, 4, 6, 12, 14);
+  const v8 r14 = __builtin_shufflevector(ryz, rxy, 0, 2, 9, 11, 4, 6, 13, 15);
+  const v8 r25 = __builtin_shufflevector(rzx, ryz, 1, 3, 9, 11, 5, 7, 13, 15);
   if constexpr (kStream) {
-    stream4(p, lo4(a));
-    stream4(p + 4, hi4(a));
-    stream4(p + 8, lo4(b));
-    stream4(p + 12, hi4(b));
-    stream4(p + 16, lo4(c));
-    stream4(p + 20, hi4(c));
+    stream4(p, lo4(r03));
+    stream4(p + 4, lo4(r14));
+    stream4(p + 8, lo4(r25));
+    stream4(p + 12, hi4(r03));
+    stream4(p + 16, hi4(r14));
+    stream4(p + 20, hi4(r25));
   } else {
+    const v8 a = __builtin_shufflevector(r03, r14, 0, 1, 2, 3, 8, 9, 10, 11);
+    const v8 b = __builtin_shufflevector(r25, r03, 0, 1, 2, 3, 12, 13, 14, 15);
+    const v8 c = __builtin_shufflevector(r14, r25, 4, 5, 6, 7, 12, 13, 14, 15);
     __builtin_memcpy(p, &a, sizeof a);
     __builtin_memcpy(p + 8, &b, sizeof b);
     __builtin_memcpy(p + 16, &c, sizeof c);
@@ -600,11 +648,7 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
       const float* weights = job.weights + vi * k;
       q[i] = blend_dq(job, bones, weights, k);
       if constexpr (kLinear) {
-        const Mat a = blend(job.lbs_palette, bones, weights, k);
-        __builtin_memcpy(&lo[i], &a.c0, sizeof(v4));
-        __builtin_memcpy(reinterpret_cast<char*>(&lo[i]) + sizeof(v4), &a.c1, sizeof(v4));
-        __builtin_memcpy(&hi[i], &a.c2, sizeof(v4));
-        __builtin_memcpy(reinterpret_cast<char*>(&hi[i]) + sizeof(v4), &a.c3, sizeof(v4));
+        blend_rows(job.lbs_palette, bones, weights, k, lo[i], hi[i]);
       } else if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
         const Mat a = blend(job.lbs_palette, bones, weights, k);
         mc[i] = point(a, (kBlend ? job.rest_positions : job.centers) + 3 * vi);
@@ -705,11 +749,8 @@ int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
     v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
-      const Mat m = blend(job.lbs_palette, bones_of<Idx>(job) + vi * k, job.weights + vi * k, k);
-      __builtin_memcpy(&lo[i], &m.c0, sizeof(v4));
-      __builtin_memcpy(reinterpret_cast<char*>(&lo[i]) + sizeof(v4), &m.c1, sizeof(v4));
-      __builtin_memcpy(&hi[i], &m.c2, sizeof(v4));
-      __builtin_memcpy(reinterpret_cast<char*>(&hi[i]) + sizeof(v4), &m.c3, sizeof(v4));
+      blend_rows(job.lbs_palette, bones_of<Idx>(job) + vi * k, job.weights + vi * k, k, lo[i],
+                 hi[i]);
     }
     transpose8(lo);  // lo[0..2]: column 0, lo[4..6]: column 1
     transpose8(hi);  // hi[0..2]: column 2, hi[4..6]: translation
