@@ -92,8 +92,12 @@ bool aligned16(const void* p) { return (reinterpret_cast<uintptr_t>(p) & 15u) ==
 // arrays are); the kernels' steps then fall on 16-byte boundaries (blocks
 // start at multiples of 64 vertices).
 bool stream_outputs(const DeformDesc& desc, int32_t num_vertices) {
+  // Positions only: two streams of streaming stores (positions and normals)
+  // whose addresses are close modulo 4 KB (NumPy's and malloc's large
+  // arrays often are) ran at half the speed of plain stores on the
+  // development machine (AMD Zen 3), and no faster where they were not.
   return num_vertices >= BoundSkin::kStreamMinVertices && aligned16(desc.out_positions) &&
-         aligned16(desc.out_normals) && aligned16(desc.out_tangents);
+         !desc.out_normals && !desc.out_tangents;
 }
 
 }  // namespace

@@ -824,17 +824,16 @@ void run_kernel_idx(const SkinningJob& job, int64_t begin, int64_t end) {
   const bool normals = job.out_normals && job.rest_normals;
   const bool tangents = job.out_tangents && job.rest_tangents;
   const int sel = (normals ? 4 : 0) | (tangents ? 2 : 0) | (job.output_offsets ? 1 : 0);
-  // Outputs far larger than the caches (positions, with or without normals,
-  // of the kernels with whole-step paths): streaming stores.
+  // Positions far larger than the caches (of the kernels with whole-step
+  // paths; not with normals or tangents, see stream_outputs): streaming
+  // stores.
   constexpr bool kSteps = kKernel == Kernel::kLBS || kKernel == Kernel::kDQSRigid ||
                           kKernel == Kernel::kCORRigid || kKernel == Kernel::kBlendRigid;
   if constexpr (kSteps) {
-    if (job.stream_outputs && (sel == 0 || sel == 4)) {
+    if (job.stream_outputs && sel == 0) {
       if (job.influences_per_vertex == 4)
-        return sel == 0 ? run_block<kKernel, false, false, false, Idx, 4, true>(job, begin, end)
-                        : run_block<kKernel, true, false, false, Idx, 4, true>(job, begin, end);
-      return sel == 0 ? run_block<kKernel, false, false, false, Idx, 0, true>(job, begin, end)
-                      : run_block<kKernel, true, false, false, Idx, 0, true>(job, begin, end);
+        return run_block<kKernel, false, false, false, Idx, 4, true>(job, begin, end);
+      return run_block<kKernel, false, false, false, Idx, 0, true>(job, begin, end);
     }
   }
   // Four influences (the game-engine and Blender-export norm), positions

@@ -542,11 +542,13 @@ TEST(Methods, BoneSlotWidthDoesNotChangeBits) {
   }
 }
 
-// Large frames are written with streaming stores where the outputs are
-// 16-byte aligned: the same bits as the plain stores an output one float off
-// alignment gets, for every method with and without normals, on every
-// instruction set and thread count (a size with 8-vertex steps, 4-vertex
-// steps and a remainder).
+// Large frames of positions are written with streaming stores where the
+// output is 16-byte aligned: the same bits as the plain stores an output one
+// float off alignment gets, for every method, on every instruction set and
+// thread count (a size with 8-vertex steps, 4-vertex steps and a
+// remainder). With normals nothing streams (two streams of streaming stores
+// ran at half speed, see BoundSkin::kStreamMinVertices), and an aligned and a
+// misaligned output still get the same bits.
 TEST(Methods, StreamingStoresGiveTheSameBitsAsPlainStores) {
   const Scene s = make_scene(BoundSkin::kStreamMinVertices + 13, false);
   BoundSkin skin = bind_scene(s);
@@ -572,7 +574,7 @@ TEST(Methods, StreamingStoresGiveTheSameBitsAsPlainStores) {
           d.out_positions = p_al.data();
           d.out_normals = normals ? n_al.data() : nullptr;
           skin.deform(d);
-          ASSERT_TRUE(skin.last_frame_streamed());
+          ASSERT_EQ(skin.last_frame_streamed(), !normals);
           d.out_positions = p_off.data() + 1;
           d.out_normals = normals ? n_off.data() + 1 : nullptr;
           skin.deform(d);

@@ -90,11 +90,12 @@ class BoundSkin {
   // Whether the last deform() took bone scale into account (some bone had it).
   bool last_frame_scaled() const { return last_scaled_; }
 
-  // From this many vertices, deform() writes its outputs with streaming
-  // stores where they are 16-byte aligned: past the caches' size the
-  // outputs cannot stay cached until they are read, and writing a line
-  // without reading it first saves 12 of the 56 bytes an LBS vertex moves
-  // (docs/performance.md). The same bits either way.
+  // From this many vertices, deform() writes the positions with streaming
+  // stores where they are 16-byte aligned and no normals or tangents are
+  // asked for: past the caches' size the output cannot stay cached until it
+  // is read, and writing a line without reading it first saves 12 of the 56
+  // bytes an LBS vertex moves (docs/performance.md). The same bits either
+  // way.
   static constexpr int32_t kStreamMinVertices = 1 << 18;
   // Whether the last deform() wrote with streaming stores.
   bool last_frame_streamed() const { return last_streamed_; }
