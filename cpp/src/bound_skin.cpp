@@ -260,6 +260,20 @@ void BoundSkin::deform(const DeformDesc& desc) {
         sign_table_[static_cast<size_t>(a) * slots + b] = std::copysign(1.0f, dot);
       }
     }
+    // Multiplying by +-1 is exact: the kernels' products are the same.
+    if (slots <= kMaxSignedPaletteSlots) {
+      signed_dq_.resize(static_cast<size_t>(slots) * slots);
+      for (int32_t a = 0; a < slots; ++a)
+        for (int32_t b = 0; b < slots; ++b) {
+          const float sign = sign_table_[static_cast<size_t>(a) * slots + b];
+          DualQuatf q = dq_palette_[b];
+          for (int c = 0; c < 4; ++c) {
+            q.real[c] *= sign;
+            q.dual[c] *= sign;
+          }
+          signed_dq_[static_cast<size_t>(a) * slots + b] = q;
+        }
+    }
   }
   const bool scaled = any_scale || !fold;
   last_scaled_ = any_scale;
@@ -279,6 +293,7 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.lbs_palette = lbs_palette_.data();
   job.dq_palette = dq_palette_.data();
   job.sign_table = use_table ? sign_table_.data() : nullptr;
+  job.signed_dq = use_table && slots <= kMaxSignedPaletteSlots ? signed_dq_.data() : nullptr;
   job.palette_size = slots;
   job.scale_palette = scale_palette_.data();
   job.cor_palette = cor_palette_.data();

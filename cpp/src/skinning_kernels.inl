@@ -263,6 +263,12 @@ SK_INLINE v4 hi4(v8 a) { return __builtin_shufflevector(a, a, 4, 5, 6, 7); }
 template <class Idx>
 SK_INLINE v8 blend_dq(const SkinningJob& job, const Idx* bones, const float* weights,
                       int32_t k) {
+  if (job.signed_dq) {  // the signs applied per pivot (bones[0]) at the frame's start
+    const DualQuatf* row = job.signed_dq + static_cast<size_t>(bones[0]) * job.palette_size;
+    v8 acc = load8(row[bones[0]]) * weights[0];
+    for (int32_t j = 1; j < k; ++j) acc += load8(row[bones[j]]) * weights[j];
+    return acc;
+  }
   const DualQuatf* palette = job.dq_palette;
   const v8 pivot = load8(palette[bones[0]]);
   v8 acc = pivot * weights[0];

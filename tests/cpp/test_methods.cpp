@@ -484,13 +484,18 @@ TEST(Methods, EveryInstructionSetMatchesTheScalarBaselineAndThreadsDoNotChangeBi
 }
 
 // The per-frame kernels read bone slots in 1 byte (palettes up to 256
-// slots), 2 bytes (up to 65536) or 4: the same skin bound with extra unused
-// bones (identity rest and pose) takes the wider paths and must give the
+// slots), 2 bytes (up to 65536) or 4, and take the DQ blend's signs from
+// palette entries signed per pivot (up to 96 slots), a table of signs (up to
+// 128) or a dot product per influence: the same skin bound with extra unused
+// bones (identity rest and pose) takes the other paths and must give the
 // same bits, for every method, mode, space and instruction set.
 TEST(Methods, BoneSlotWidthDoesNotChangeBits) {
+  static_assert(kBones + 1 <= BoundSkin::kMaxSignedPaletteSlots);
+  static_assert(kBones + 101 > BoundSkin::kMaxSignedPaletteSlots &&
+                kBones + 101 <= BoundSkin::kMaxSignTableSlots);
   for (bool scaled : {false, true}) {
     const Scene s = make_scene(4003, scaled);
-    for (int32_t extra : {300, 65536}) {
+    for (int32_t extra : {100, 300, 65536}) {
       const int32_t nb = kBones + extra;
       std::vector<glm::dmat4> bind = s.bind, pose = s.pose;
       bind.resize(nb, glm::dmat4(1.0));

@@ -211,25 +211,44 @@ TEST(Skinning, DqsKeepsRadiusUnderTwistWhereLbsCollapses) {
 }
 
 TEST(Skinning, DqsBlendsAlongTheShorterArc) {
-  // Bones rotated +170 and -170 degrees about Z: their canonical quaternions
-  // have a negative dot product, so without the sign rule the 50/50 blend
-  // would undo the rotation; along the shorter arc it is 180 degrees.
+  // Bones rotated +170 and -170 degrees about a Z axis through c: their
+  // canonical quaternions have a negative dot product, so without the sign
+  // rule the 50/50 blend would undo the rotation; along the shorter arc it is
+  // 180 degrees about the same axis. The axis is off the origin so that the
+  // dual parts (translations) count too. Bound with extra unused bones, the
+  // same skin takes each of the kernels' three sign paths: entries signed per
+  // pivot (small palettes), a table of signs, a dot product per influence.
   const float p[3] = {0.3f, 0.1f, 0.5f};
   const int32_t offsets[2] = {0, 2}, bones[2] = {0, 1};
   const float weights[2] = {0.5f, 0.5f};
-  const auto bind = row_major({glm::dmat4(1.0), glm::dmat4(1.0)});
-  BindDesc d;
-  d.num_vertices = 1;
-  d.rest_positions = p;
-  d.num_bones = 2;
-  d.bind_matrices = bind.data();
-  d.influences = {1, offsets, bones, weights};
-  BoundSkin skin(d);
+  const glm::dvec3 c(1.0, 2.0, 0.0);
+  auto about_c = [&](double angle) {
+    return glm::translate(glm::dmat4(1.0), c) * rotation(angle, {0, 0, 1}) *
+           glm::translate(glm::dmat4(1.0), -c);
+  };
   const double a = 170.0 * M_PI / 180.0;
-  const Frame f = deform(skin, Method::kDQS, {rotation(a, {0, 0, 1}), rotation(-a, {0, 0, 1})});
-  EXPECT_NEAR(f.positions[0], -0.3f, 1e-5f);
-  EXPECT_NEAR(f.positions[1], -0.1f, 1e-5f);
-  EXPECT_NEAR(f.positions[2], 0.5f, 1e-5f);
+  static_assert(2 + 1 <= BoundSkin::kMaxSignedPaletteSlots);
+  static_assert(2 + 101 > BoundSkin::kMaxSignedPaletteSlots &&
+                2 + 101 <= BoundSkin::kMaxSignTableSlots);
+  static_assert(2 + 301 > BoundSkin::kMaxSignTableSlots);
+  for (int32_t extra : {0, 100, 300}) {
+    std::vector<glm::dmat4> rest(2 + extra, glm::dmat4(1.0)), pose = rest;
+    pose[0] = about_c(a);
+    pose[1] = about_c(-a);
+    const auto bind = row_major(rest);
+    BindDesc d;
+    d.num_vertices = 1;
+    d.rest_positions = p;
+    d.num_bones = 2 + extra;
+    d.bind_matrices = bind.data();
+    d.influences = {1, offsets, bones, weights};
+    BoundSkin skin(d);
+    const Frame f = deform(skin, Method::kDQS, pose);
+    // c + R(180) (p - c)
+    EXPECT_NEAR(f.positions[0], 1.7f, 1e-5f) << extra;
+    EXPECT_NEAR(f.positions[1], 3.9f, 1e-5f) << extra;
+    EXPECT_NEAR(f.positions[2], 0.5f, 1e-5f) << extra;
+  }
 }
 
 TEST(Skinning, NormalsStayOrthogonalToDeformedTangents) {

@@ -99,6 +99,14 @@ class BoundSkin {
   static constexpr int32_t kStreamMinVertices = 1 << 18;
   // Whether the last deform() wrote with streaming stores.
   bool last_frame_streamed() const { return last_streamed_; }
+  // The DQ blend's sign rule (each influence in the heaviest one's
+  // hemisphere): palettes up to this size get a per-frame table of signs
+  // (<= 64 KB) instead of a dot product per influence.
+  static constexpr int32_t kMaxSignTableSlots = 128;
+  // Up to this many palette slots the DQ entries are also kept with each
+  // pivot's signs applied (slots^2 entries of 32 bytes: 288 KB at 96, within
+  // a core's L2), which saves the sign's load and multiply per influence.
+  static constexpr int32_t kMaxSignedPaletteSlots = 96;
 
  private:
   int32_t num_vertices_ = 0;
@@ -119,9 +127,8 @@ class BoundSkin {
   std::vector<DualQuatf> dq_palette_;
   std::vector<ColumnAffine> scale_palette_;
   std::vector<ColumnAffine> cor_palette_;
-  // Palettes up to this size get the per-frame sign table (<= 64 KB).
-  static constexpr int32_t kMaxSignTableSlots = 128;
   std::vector<float> sign_table_;
+  std::vector<DualQuatf> signed_dq_;
   bool last_scaled_ = false;
   bool last_streamed_ = false;
 };

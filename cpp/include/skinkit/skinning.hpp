@@ -86,6 +86,10 @@ struct SkinningJob {
   // dot(real(q_a), real(q_b)) >= 0 (the DQS sign rule), precomputed per frame
   // for small palettes so the loop does a lookup instead of a dot product.
   const float* sign_table = nullptr;
+  // Optional, for smaller palettes still: signed_dq[a * palette_size + b] =
+  // sign_table[a * palette_size + b] * dq_palette[b], the entries with the
+  // sign already applied (one load and one multiply-add per influence).
+  const DualQuatf* signed_dq = nullptr;
   int32_t palette_size = 0;
   const ColumnAffine* scale_palette = nullptr;  // object space -> DQ space ("Scaled" kernels)
   const ColumnAffine* cor_palette = nullptr;    // object space -> DQ space, full affine (COR)
