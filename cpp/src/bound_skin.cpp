@@ -251,6 +251,8 @@ void BoundSkin::deform(const DeformDesc& desc) {
   // instead of a dot product); the same decisions as the loop's own test.
   const int32_t slots = num_bones_ + 1;
   const bool use_table = needs_dq && slots <= kMaxSignTableSlots;
+  const bool signed_palette = use_table && slots <= kMaxSignedPaletteSlots &&
+                              static_cast<int64_t>(slots) * slots <= num_vertices_;
   if (use_table) {
     for (int32_t a = 0; a < slots; ++a) {
       const float* qa = dq_palette_[a].real;
@@ -260,8 +262,10 @@ void BoundSkin::deform(const DeformDesc& desc) {
         sign_table_[static_cast<size_t>(a) * slots + b] = std::copysign(1.0f, dot);
       }
     }
-    // Multiplying by +-1 is exact: the kernels' products are the same.
-    if (slots <= kMaxSignedPaletteSlots) {
+    // Multiplying by +-1 is exact: the kernels' products are the same. Not
+    // for meshes with fewer vertices than the table has entries (it would
+    // cost more than it saves).
+    if (signed_palette) {
       signed_dq_.resize(static_cast<size_t>(slots) * slots);
       for (int32_t a = 0; a < slots; ++a)
         for (int32_t b = 0; b < slots; ++b) {
@@ -293,7 +297,7 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.lbs_palette = lbs_palette_.data();
   job.dq_palette = dq_palette_.data();
   job.sign_table = use_table ? sign_table_.data() : nullptr;
-  job.signed_dq = use_table && slots <= kMaxSignedPaletteSlots ? signed_dq_.data() : nullptr;
+  job.signed_dq = signed_palette ? signed_dq_.data() : nullptr;
   job.palette_size = slots;
   job.scale_palette = scale_palette_.data();
   job.cor_palette = cor_palette_.data();

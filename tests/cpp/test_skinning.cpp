@@ -217,10 +217,20 @@ TEST(Skinning, DqsBlendsAlongTheShorterArc) {
   // 180 degrees about the same axis. The axis is off the origin so that the
   // dual parts (translations) count too. Bound with extra unused bones, the
   // same skin takes each of the kernels' three sign paths: entries signed per
-  // pivot (small palettes), a table of signs, a dot product per influence.
-  const float p[3] = {0.3f, 0.1f, 0.5f};
-  const int32_t offsets[2] = {0, 2}, bones[2] = {0, 1};
-  const float weights[2] = {0.5f, 0.5f};
+  // pivot (small palettes, at least as many vertices as the palette has
+  // pairs: 16 copies of the vertex), a table of signs, a dot product per
+  // influence.
+  constexpr int32_t nv = 16;
+  std::vector<float> p;
+  std::vector<int32_t> offsets, bones;
+  std::vector<float> weights;
+  for (int32_t v = 0; v < nv; ++v) {
+    p.insert(p.end(), {0.3f, 0.1f, 0.5f});
+    offsets.push_back(2 * v);
+    bones.insert(bones.end(), {0, 1});
+    weights.insert(weights.end(), {0.5f, 0.5f});
+  }
+  offsets.push_back(2 * nv);
   const glm::dvec3 c(1.0, 2.0, 0.0);
   auto about_c = [&](double angle) {
     return glm::translate(glm::dmat4(1.0), c) * rotation(angle, {0, 0, 1}) *
@@ -237,17 +247,18 @@ TEST(Skinning, DqsBlendsAlongTheShorterArc) {
     pose[1] = about_c(-a);
     const auto bind = row_major(rest);
     BindDesc d;
-    d.num_vertices = 1;
-    d.rest_positions = p;
+    d.num_vertices = nv;
+    d.rest_positions = p.data();
     d.num_bones = 2 + extra;
     d.bind_matrices = bind.data();
-    d.influences = {1, offsets, bones, weights};
+    d.influences = {nv, offsets.data(), bones.data(), weights.data()};
     BoundSkin skin(d);
     const Frame f = deform(skin, Method::kDQS, pose);
-    // c + R(180) (p - c)
-    EXPECT_NEAR(f.positions[0], 1.7f, 1e-5f) << extra;
-    EXPECT_NEAR(f.positions[1], 3.9f, 1e-5f) << extra;
-    EXPECT_NEAR(f.positions[2], 0.5f, 1e-5f) << extra;
+    for (int32_t v = 0; v < nv; ++v) {  // c + R(180) (p - c)
+      EXPECT_NEAR(f.positions[3 * v], 1.7f, 1e-5f) << extra;
+      EXPECT_NEAR(f.positions[3 * v + 1], 3.9f, 1e-5f) << extra;
+      EXPECT_NEAR(f.positions[3 * v + 2], 0.5f, 1e-5f) << extra;
+    }
   }
 }
 

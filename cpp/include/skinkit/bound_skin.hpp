@@ -103,9 +103,10 @@ class BoundSkin {
   // hemisphere): palettes up to this size get a per-frame table of signs
   // (<= 64 KB) instead of a dot product per influence.
   static constexpr int32_t kMaxSignTableSlots = 128;
-  // Up to this many palette slots the DQ entries are also kept with each
-  // pivot's signs applied (slots^2 entries of 32 bytes: 288 KB at 96, within
-  // a core's L2), which saves the sign's load and multiply per influence.
+  // Up to this many palette slots (and from as many vertices as slots^2) the
+  // DQ entries are also kept with each pivot's signs applied (slots^2
+  // entries of 32 bytes: 288 KB at 96, within a core's L2), which saves the
+  // sign's load and multiply per influence.
   static constexpr int32_t kMaxSignedPaletteSlots = 96;
 
  private:
