@@ -258,17 +258,23 @@ SK_INLINE v8 load8(const DualQuatf& q) {
 SK_INLINE v4 lo4(v8 a) { return __builtin_shufflevector(a, a, 0, 1, 2, 3); }
 SK_INLINE v4 hi4(v8 a) { return __builtin_shufflevector(a, a, 4, 5, 6, 7); }
 
+// blend_dq from the entries signed per pivot (bones[0]) at the frame's start.
+template <class Idx>
+SK_INLINE v8 blend_signed_dq(const SkinningJob& job, const Idx* bones, const float* weights,
+                             int32_t k) {
+  const DualQuatf* row = job.signed_dq + static_cast<size_t>(bones[0]) * job.palette_size;
+  v8 acc = load8(row[bones[0]]) * weights[0];
+  for (int32_t j = 1; j < k; ++j) acc += load8(row[bones[j]]) * weights[j];
+  return acc;
+}
+
 // Blended dual quaternion (real in lanes 0-3, dual in 4-7), each bone's sign
 // aligned with the vertex's heaviest influence. Not normalized.
-template <class Idx>
+// kMaySign = false: the caller knows job.signed_dq is null.
+template <bool kMaySign = true, class Idx>
 SK_INLINE v8 blend_dq(const SkinningJob& job, const Idx* bones, const float* weights,
                       int32_t k) {
-  if (job.signed_dq) {  // the signs applied per pivot (bones[0]) at the frame's start
-    const DualQuatf* row = job.signed_dq + static_cast<size_t>(bones[0]) * job.palette_size;
-    v8 acc = load8(row[bones[0]]) * weights[0];
-    for (int32_t j = 1; j < k; ++j) acc += load8(row[bones[j]]) * weights[j];
-    return acc;
-  }
+  if (kMaySign && job.signed_dq) return blend_signed_dq(job, bones, weights, k);
   const DualQuatf* palette = job.dq_palette;
   const v8 pivot = load8(palette[bones[0]]);
   v8 acc = pivot * weights[0];
@@ -627,8 +633,9 @@ void run_range(const SkinningJob& shared_job, int64_t begin, int64_t end) {
 // stopped. BLEND mixes the LBS and DQS images of the position (the same as
 // applying the mixed map), and builds the mixed linear map only for normals
 // and tangents.
+// kSigned: job.signed_dq is set (decided once per block, not per vertex).
 template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK,
-          bool kStream>
+          bool kStream, bool kSigned>
 int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   // A copy the stores cannot alias (the outputs are written through memcpy,
   // which may alias anything): its fields stay in registers instead of
@@ -652,7 +659,8 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
       const size_t vi = static_cast<size_t>(v + i);
       const Idx* bones = bones_of<Idx>(job) + vi * k;
       const float* weights = job.weights + vi * k;
-      q[i] = blend_dq(job, bones, weights, k);
+      q[i] = kSigned ? blend_signed_dq(job, bones, weights, k)
+                     : blend_dq<kK == 0>(job, bones, weights, k);
       if constexpr (kLinear) {
         blend_rows(job.lbs_palette, bones, weights, k, lo[i], hi[i]);
       } else if constexpr (kKernel == Kernel::kCORRigid || kBlend) {
@@ -815,8 +823,16 @@ template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Id
           bool kStream = false>
 void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
   if constexpr (kKernel == Kernel::kDQSRigid || kKernel == Kernel::kCORRigid ||
-                kKernel == Kernel::kBlendRigid)
-    begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK, kStream>(job, begin, end);
+                kKernel == Kernel::kBlendRigid) {
+    // The unrolled steps (four influences) get the signed entries' path as
+    // its own loop; the general ones test job.signed_dq per vertex.
+    if (kK > 0 && job.signed_dq)
+      begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK, kStream, true>(job, begin,
+                                                                                     end);
+    else
+      begin =
+          run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK, kStream, false>(job, begin, end);
+  }
   if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
     begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK, kStream>(job, begin, end);
   if constexpr (kKernel == Kernel::kLBS && !kNormals && !kTangents && kStream)
