@@ -268,6 +268,56 @@ SK_INLINE v8 blend_signed_dq(const SkinningJob& job, const Idx* bones, const flo
   return acc;
 }
 
+// COR and BLEND with signed entries: blend_signed_dq and blend() in one pass
+// over the influences, one byte offset per bone for both palettes (a DQ entry
+// is 32 bytes, an affine one 64: the same offset scaled by 2). The same
+// operations in the same order as the two separate blends.
+template <class Idx>
+SK_INLINE void blend_signed_dq_and_lbs(const SkinningJob& job, const Idx* bones,
+                                       const float* weights, int32_t k, v8& q, Mat& m) {
+  static_assert(sizeof(DualQuatf) == 32 && sizeof(ColumnAffine) == 64);
+  const char* row = reinterpret_cast<const char*>(job.signed_dq +
+                                                  static_cast<size_t>(bones[0]) * job.palette_size);
+  const char* lbs = reinterpret_cast<const char*>(job.lbs_palette);
+  auto at = [](const char* p) {
+    v8 r;
+    __builtin_memcpy(&r, p, sizeof r);
+    return r;
+  };
+  size_t off = static_cast<size_t>(bones[0]) * 32;
+  const float w0 = weights[0];
+  v8 acc = at(row + off) * w0;
+#if defined(__AVX512F__)
+  v16 a;
+  __builtin_memcpy(&a, lbs + 2 * off, sizeof a);
+  a *= w0;
+  for (int32_t j = 1; j < k; ++j) {
+    off = static_cast<size_t>(bones[j]) * 32;
+    acc += at(row + off) * weights[j];
+    v16 b;
+    __builtin_memcpy(&b, lbs + 2 * off, sizeof b);
+    a += b * weights[j];
+  }
+  m = to_mat(a);
+#elif defined(__AVX__)
+  v8 l = at(lbs + 2 * off) * w0, h = at(lbs + 2 * off + 32) * w0;
+  for (int32_t j = 1; j < k; ++j) {
+    off = static_cast<size_t>(bones[j]) * 32;
+    const float w = weights[j];
+    acc += at(row + off) * w;
+    l += at(lbs + 2 * off) * w;
+    h += at(lbs + 2 * off + 32) * w;
+  }
+  m = {__builtin_shufflevector(l, l, 0, 1, 2, 3), __builtin_shufflevector(l, l, 4, 5, 6, 7),
+       __builtin_shufflevector(h, h, 0, 1, 2, 3), __builtin_shufflevector(h, h, 4, 5, 6, 7)};
+#else
+  (void)lbs;
+  for (int32_t j = 1; j < k; ++j) acc += at(row + static_cast<size_t>(bones[j]) * 32) * weights[j];
+  m = blend(job.lbs_palette, bones, weights, k);
+#endif
+  q = acc;
+}
+
 // Blended dual quaternion (real in lanes 0-3, dual in 4-7), each bone's sign
 // aligned with the vertex's heaviest influence. Not normalized.
 // kMaySign = false: the caller knows job.signed_dq is null.
@@ -659,6 +709,12 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
       const size_t vi = static_cast<size_t>(v + i);
       const Idx* bones = bones_of<Idx>(job) + vi * k;
       const float* weights = job.weights + vi * k;
+      if constexpr (kSigned && !kLinear && (kKernel == Kernel::kCORRigid || kBlend)) {
+        Mat a;
+        blend_signed_dq_and_lbs(job, bones, weights, k, q[i], a);
+        mc[i] = point(a, (kBlend ? job.rest_positions : job.centers) + 3 * vi);
+        continue;
+      }
       q[i] = kSigned ? blend_signed_dq(job, bones, weights, k)
                      : blend_dq<kK == 0>(job, bones, weights, k);
       if constexpr (kLinear) {
