@@ -753,7 +753,18 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     if (solved[v] && nearest[v] < 0) ++report.unseen_vertices;
   }
 
-  // --- the Laplacian: clamped cotangents + a small graph term, lumped mass -------
+  // --- the Laplacian: cotangents + a small graph term, lumped mass ---------------
+  // The cotangent weights are those of linear finite elements, negative ones
+  // (obtuse angles) kept: with them the operator is the surface's Laplacian
+  // whatever the triangulation, and each triangle's part of the matrix is
+  // positive semi-definite (its Dirichlet energy). Clamped at zero, as
+  // before, diffusion ran along the obtuse triangles' long diagonals: quads
+  // split in two and subdivided meshes (two thirds of their triangles
+  // obtuse, a tenth of the weight negative) had weights that depended on the
+  // triangulation and did not converge as the mesh was refined. A sliver's
+  // cotangents are bounded by dividing all three by one floor of twice its
+  // area (relative to its own edges): a positive multiple of its energy, so
+  // still semi-definite (a floor per angle would not be).
   std::vector<double> mass(n, 0.0);
   std::vector<Eigen::Triplet<double>> entries;
   entries.reserve(tris.size() * 12 + n);
@@ -762,14 +773,17 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   std::vector<std::array<double, 3>> cot(tris.size());
   for (size_t t = 0; t < tris.size(); ++t) {
     const auto& tr = tris[t];
-    const double area = 0.5 * norm(cross(sub(p[tr[1]], p[tr[0]]), sub(p[tr[2]], p[tr[0]])));
-    for (int c = 0; c < 3; ++c) mass[tr[c]] += area / 3.0;
+    const Vec3 e1 = sub(p[tr[1]], p[tr[0]]), e2 = sub(p[tr[2]], p[tr[0]]), e3 = sub(e2, e1);
+    const double twice_area = norm(cross(e1, e2));
+    for (int c = 0; c < 3; ++c) mass[tr[c]] += twice_area / 6.0;
+    const double s =
+        std::max({twice_area, 1e-5 * (dot(e1, e1) + dot(e2, e2) + dot(e3, e3)), 1e-300});
     for (int c = 0; c < 3; ++c) {
       // The angle at corner c faces the edge (c+1, c+2).
       const Vec3 a = sub(p[tr[(c + 1) % 3]], p[tr[c]]), b = sub(p[tr[(c + 2) % 3]], p[tr[c]]);
-      const double s = norm(cross(a, b));
-      cot[t][c] = std::min(1e5, std::max(0.0, dot(a, b) / std::max(s, 1e-300)));
-      mean_weight += cot[t][c];
+      cot[t][c] = dot(a, b) / s;
+      // The graph term's scale: the mean positive weight (as before).
+      mean_weight += std::max(0.0, cot[t][c]);
     }
   }
   mean_weight = tris.empty() ? 1.0 : mean_weight / (3.0 * tris.size());

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // compute_auto_weights: properties of the heat sources (Blender's rule: the
 // nearest bones by normal-weighted distance, if visible), independent of the
-// triangles' winding.
+// triangles' winding, and of the Laplacian (independent of how the surface is
+// triangulated).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -38,6 +39,42 @@ void add_tube(Mesh& m, float cx, float cy, float radius, float z0, float z1, int
     for (int s = 0; s < segments; ++s) {
       m.triangles.insert(m.triangles.end(), {id(r, s), id(r, s + 1), id(r + 1, s + 1)});
       m.triangles.insert(m.triangles.end(), {id(r, s), id(r + 1, s + 1), id(r + 1, s)});
+    }
+  for (int s = 0; s < segments; ++s) {
+    m.triangles.insert(m.triangles.end(), {bottom, id(0, s + 1), id(0, s)});
+    m.triangles.insert(m.triangles.end(), {top, id(rings - 1, s), id(rings - 1, s + 1)});
+  }
+}
+
+// A closed tube like add_tube whose rings are each turned by half a segment
+// from the one below, so that each quad between rings is a parallelogram;
+// split along its short diagonal (triangles with angles about 60 degrees) or
+// along its long one (every triangle with a 120 degree angle): the same
+// vertices and surface, two triangulations.
+void add_twisted_tube(Mesh& m, float radius, float z0, float z1, int rings, int segments,
+                      bool long_diagonals) {
+  const int32_t base = static_cast<int32_t>(m.positions.size() / 3);
+  for (int r = 0; r < rings; ++r)
+    for (int s = 0; s < segments; ++s) {
+      const double a = 2 * M_PI * (s + 0.5 * r) / segments;
+      m.positions.insert(m.positions.end(), {radius * float(std::cos(a)), radius * float(std::sin(a)),
+                                             z0 + (z1 - z0) * r / float(rings - 1)});
+    }
+  const int32_t bottom = base + rings * segments, top = bottom + 1;
+  m.positions.insert(m.positions.end(), {0, 0, z0, 0, 0, z1});
+  auto id = [&](int r, int s) { return base + r * segments + (s % segments); };
+  // Ring r + 1's vertex s sits half a segment past ring r's vertex s: the
+  // short diagonal of the quad (r, s), (r, s + 1), (r + 1, s + 1), (r + 1, s)
+  // runs from (r, s + 1) to (r + 1, s).
+  for (int r = 0; r + 1 < rings; ++r)
+    for (int s = 0; s < segments; ++s) {
+      if (long_diagonals) {
+        m.triangles.insert(m.triangles.end(), {id(r, s), id(r, s + 1), id(r + 1, s + 1)});
+        m.triangles.insert(m.triangles.end(), {id(r, s), id(r + 1, s + 1), id(r + 1, s)});
+      } else {
+        m.triangles.insert(m.triangles.end(), {id(r, s), id(r, s + 1), id(r + 1, s)});
+        m.triangles.insert(m.triangles.end(), {id(r, s + 1), id(r + 1, s + 1), id(r + 1, s)});
+      }
     }
   for (int s = 0; s < segments; ++s) {
     m.triangles.insert(m.triangles.end(), {bottom, id(0, s + 1), id(0, s)});
@@ -135,6 +172,34 @@ TEST(AutoWeightsHeat, ThinPartBelongsToTheBoneInsideIt) {
   for (int v = 0; v < nv; ++v) on_fin_bone += w[v * 2];
   EXPECT_GT(on_fin_bone / nv, 0.95);
   for (int v = 0; v < nv; ++v) EXPECT_GT(w[v * 2], 0.5) << "vertex " << v;
+}
+
+TEST(AutoWeightsLaplacian, WeightsDoNotDependOnTheTriangulation) {
+  // One twisted tube around a two-bone chain, its quads split along their
+  // short or their long diagonals: the same surface, so the same weights up
+  // to the discretization's error. Clamping the long diagonals' negative
+  // cotangents at zero (as before) made diffusion follow the triangulation:
+  // subdivided characters, whose quads split in two are two thirds obtuse,
+  // were weighted further from their artists' weights than Blender's bone
+  // heat, which keeps the negative cotangents.
+  // Measured: the largest difference of a weight 0.0020, then 0.0005 with
+  // twice the rings and segments (the error of the discretization, a quarter
+  // at half the edge length); with the clamp 0.034, then 0.043.
+  const std::vector<float> heads{0, 0, 0, 0, 0, 1}, tails{0, 0, 1, 0, 0, 2};
+  double coarse = 0;
+  for (int refine : {1, 2}) {
+    Mesh short_split, long_split;
+    add_twisted_tube(short_split, 0.25f, 0, 2, 24 * refine, 16 * refine, false);
+    add_twisted_tube(long_split, 0.25f, 0, 2, 24 * refine, 16 * refine, true);
+    const int nv = static_cast<int>(short_split.positions.size() / 3);
+    const auto a = dense(solve(short_split, heads, tails), nv, 2);
+    const auto b = dense(solve(long_split, heads, tails), nv, 2);
+    double worst = 0;
+    for (int v = 0; v < nv; ++v) worst = std::max(worst, std::abs(a[v * 2] - b[v * 2]));
+    EXPECT_LT(worst, 0.01) << "refined " << refine << "x";
+    if (refine == 1) coarse = worst;
+    else EXPECT_LT(worst, 0.5 * coarse) << "the triangulations' weights do not converge";
+  }
 }
 
 }  // namespace

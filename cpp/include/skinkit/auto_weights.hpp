@@ -6,10 +6,13 @@
 //  - vertices closer than a tolerance relative to the mesh size are welded
 //    first (unmerged duplicates, "every face its own island"), degenerate and
 //    zero-area triangles are dropped, so no Laplacian row is empty;
-//  - the Laplacian is the cotangent one with negative weights clamped to
-//    zero plus a small graph term, so it stays a connected M-matrix on
-//    non-manifold, inner-face and obtuse meshes (weights then obey the
-//    maximum principle: each in [0, 1]);
+//  - the Laplacian is the cotangent one (linear finite elements, negative
+//    weights of obtuse angles kept, so the operator does not depend on how
+//    the surface is triangulated and converges as it is refined; a sliver's
+//    weights bounded by a floor on its area, which keeps each triangle's part
+//    semi-definite) plus a small graph term, so it stays connected on
+//    non-manifold and inner-face meshes; the weights, solved, are clipped to
+//    [0, 1];
 //  - per vertex, as Blender's bone heat: the sources are the bones at its
 //    nearest distance (within 1e-4 of it; equally near bones share the heat),
 //    the distance d / (0.5 (cos + 1.001)) with cos between the vertex normal
