@@ -122,6 +122,20 @@ BoundSkin::BoundSkin(const BindDesc& desc) {
   if (desc.rest_normals) {
     require_finite(desc.rest_normals, n3, "rest_normals");
     rest_normals_.assign(desc.rest_normals, desc.rest_normals + n3);
+    // Unit length (zero stays zero), as every kernel writes them: the rigid
+    // ones (DQS, COR) then only rotate them, with no square root and division
+    // per vertex and frame.
+    float* n = rest_normals_.data();
+    parallel_for_blocks(num_vertices_, 1 << 16, 1 << 16, desc.threads, [=](int64_t b, int64_t e) {
+      for (int64_t v = b; v < e; ++v) {
+        float* q = n + 3 * v;
+        const float len2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+        const float inv = len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f;
+        q[0] *= inv;
+        q[1] *= inv;
+        q[2] *= inv;
+      }
+    });
   }
   bind_.resize(num_bones_);
   inverse_bind_.resize(num_bones_);

@@ -665,7 +665,9 @@ void run_range(const SkinningJob& shared_job, int64_t begin, int64_t end) {
         const v4 c = load3(job.centers + i3);
         out = rotate(q, p - c) + point(blend(job.lbs_palette, bones, weights, k), c);
       }
-      if (kNormals) store_unit(job.out_normals + i3, rotate(q, load3(job.rest_normals + i3)));
+      // The rest normals are unit (made so at bind time) and the rotation is
+      // normalized (q.s): rotated, they stay unit to rounding.
+      if (kNormals) store3(job.out_normals + i3, rotate(q, load3(job.rest_normals + i3)));
       if (kTangents) store_unit(job.out_tangents + i3, rotate(q, load3(job.rest_tangents + i3)));
     } else {
       const Mat m = vertex_matrix<kKernel>(job, v, bones, weights, k);
@@ -792,7 +794,8 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
       }
     } else {
       if (kNormals)
-        store_soa<kStream>(job.out_normals + i3, unit8(rotate8(w, u, s, load_soa(job.rest_normals + i3))));
+        // Unit rest normals, rotated (as run_range's).
+        store_soa<kStream>(job.out_normals + i3, rotate8(w, u, s, load_soa(job.rest_normals + i3)));
       if (kTangents)
         store_soa<kStream>(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
     }

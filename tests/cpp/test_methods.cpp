@@ -414,6 +414,34 @@ TEST(Methods, NormalsAndTangentsStayUnitAndPerpendicular) {
   }
 }
 
+// Rest normals need not be unit: every method writes unit normals from them
+// (the rigid kernels only rotate the bound ones, made unit at bind time), the
+// same as from the unit ones to rounding, and a zero normal stays zero.
+TEST(Methods, NonUnitRestNormalsGiveUnitNormals) {
+  for (bool scaled : {false, true}) {
+    const Scene s = make_scene(403, scaled);
+    Scene t = s;
+    for (int v = 0; v < t.nv; ++v)
+      for (int c = 0; c < 3; ++c) t.normals[3 * v + c] *= v == 7 ? 0.0f : 0.25f + 0.01f * (v % 300);
+    BoundSkin unit = bind_scene(s), other = bind_scene(t);
+    for (const glm::dmat4& pre : spaces())
+      for (Method m : kMethods)
+        for (DqsScale mode : {DqsScale::kTwoPhase, DqsScale::kPivot}) {
+          const Out a = run(unit, s, m, mode, pre), b = run(other, t, m, mode, pre);
+          for (int v = 0; v < s.nv; ++v) {
+            const glm::dvec3 na(a.n[3 * v], a.n[3 * v + 1], a.n[3 * v + 2]);
+            const glm::dvec3 nb(b.n[3 * v], b.n[3 * v + 1], b.n[3 * v + 2]);
+            if (v == 7) {
+              ASSERT_EQ(glm::length(nb), 0.0) << "method " << int(m);
+              continue;
+            }
+            ASSERT_NEAR(glm::length(nb), 1.0, 1e-5) << "method " << int(m) << " vertex " << v;
+            ASSERT_NEAR(glm::length(na - nb), 0.0, 1e-5) << "method " << int(m) << " vertex " << v;
+          }
+        }
+  }
+}
+
 // The instruction sets this CPU runs, read here from the kernel's CPU flags
 // (/proc/cpuinfo), not from the library's own detection: a library that
 // misses AVX2 and falls back to scalar on every machine must fail below.
