@@ -885,12 +885,15 @@ void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
                 kKernel == Kernel::kBlendRigid) {
     // The unrolled steps (four influences) get the signed entries' path as
     // its own loop; the general ones test job.signed_dq per vertex.
-    if (kK > 0 && job.signed_dq)
-      begin = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK, kStream, true>(job, begin,
-                                                                                     end);
-    else
-      begin =
-          run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK, kStream, false>(job, begin, end);
+    constexpr auto steps = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK, kStream,
+                                      false>;
+    if constexpr (kK > 0) {
+      constexpr auto signed_steps = run_rigid8<kKernel, kNormals, kTangents, kOffsets, Idx, kK,
+                                               kStream, true>;
+      begin = job.signed_dq ? signed_steps(job, begin, end) : steps(job, begin, end);
+    } else {
+      begin = steps(job, begin, end);
+    }
   }
   if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
     begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK, kStream>(job, begin, end);
