@@ -707,6 +707,10 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
     // BLEND with normals or tangents: each vertex's LBS map, columns 0-1 and
     // 2-3, transposed below (as run_lbs8).
     v8 lo[kLinear ? 8 : 1], hi[kLinear ? 8 : 1];
+    // Unrolled (GCC keeps the loop otherwise): constant offsets instead of
+    // a counter and pointer updates per vertex, and the eight blends'
+    // loads in flight together. 131k vertices, 1 thread: COR 0.92 -> 0.82 ms.
+#pragma GCC unroll 8
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
       const Idx* bones = bones_of<Idx>(job) + vi * k;
@@ -820,6 +824,7 @@ int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
     if (!kStream) prefetch_out(job.out_positions, v, end);
     if (!kStream && kNormals) prefetch_out(job.out_normals, v, end);
     v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
+#pragma GCC unroll 8
     for (int i = 0; i < 8; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
       blend_rows(job.lbs_palette, bones_of<Idx>(job) + vi * k, job.weights + vi * k, k, lo[i],
@@ -864,6 +869,7 @@ int64_t run_lbs4(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   int64_t v = begin;
   for (; v + 4 <= end; v += 4) {
     v4 out[4];
+#pragma GCC unroll 4
     for (int i = 0; i < 4; ++i) {
       const size_t vi = static_cast<size_t>(v + i);
       const Mat m = blend(job.lbs_palette, bones_of<Idx>(job) + vi * k, job.weights + vi * k, k);
