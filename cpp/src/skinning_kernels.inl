@@ -268,13 +268,13 @@ SK_INLINE v8 blend_signed_dq(const SkinningJob& job, const Idx* bones, const flo
   return acc;
 }
 
-// COR and BLEND with signed entries: blend_signed_dq and blend() in one pass
-// over the influences, one byte offset per bone for both palettes (a DQ entry
-// is 32 bytes, an affine one 64: the same offset scaled by 2). The same
+// COR and BLEND with signed entries: blend_signed_dq and blend_rows() in one
+// pass over the influences, one byte offset per bone for both palettes (a DQ
+// entry is 32 bytes, an affine one 64: the same offset scaled by 2). The same
 // operations in the same order as the two separate blends.
 template <class Idx>
 SK_INLINE void blend_signed_dq_and_lbs(const SkinningJob& job, const Idx* bones,
-                                       const float* weights, int32_t k, v8& q, Mat& m) {
+                                       const float* weights, int32_t k, v8& q, v8& lo, v8& hi) {
   static_assert(sizeof(DualQuatf) == 32 && sizeof(ColumnAffine) == 64);
   const char* row = reinterpret_cast<const char*>(job.signed_dq +
                                                   static_cast<size_t>(bones[0]) * job.palette_size);
@@ -298,7 +298,8 @@ SK_INLINE void blend_signed_dq_and_lbs(const SkinningJob& job, const Idx* bones,
     __builtin_memcpy(&b, lbs + 2 * off, sizeof b);
     a += b * weights[j];
   }
-  m = to_mat(a);
+  lo = __builtin_shufflevector(a, a, 0, 1, 2, 3, 4, 5, 6, 7);
+  hi = __builtin_shufflevector(a, a, 8, 9, 10, 11, 12, 13, 14, 15);
 #elif defined(__AVX__)
   v8 l = at(lbs + 2 * off) * w0, h = at(lbs + 2 * off + 32) * w0;
   for (int32_t j = 1; j < k; ++j) {
@@ -308,14 +309,20 @@ SK_INLINE void blend_signed_dq_and_lbs(const SkinningJob& job, const Idx* bones,
     l += at(lbs + 2 * off) * w;
     h += at(lbs + 2 * off + 32) * w;
   }
-  m = {__builtin_shufflevector(l, l, 0, 1, 2, 3), __builtin_shufflevector(l, l, 4, 5, 6, 7),
-       __builtin_shufflevector(h, h, 0, 1, 2, 3), __builtin_shufflevector(h, h, 4, 5, 6, 7)};
+  lo = l;
+  hi = h;
 #else
   (void)lbs;
   for (int32_t j = 1; j < k; ++j) acc += at(row + static_cast<size_t>(bones[j]) * 32) * weights[j];
-  m = blend(job.lbs_palette, bones, weights, k);
+  blend_rows(job.lbs_palette, bones, weights, k, lo, hi);
 #endif
   q = acc;
+}
+
+// The affine map of blend_rows' halves (columns 0-1, 2-3).
+SK_INLINE Mat mat_of_halves(v8 lo, v8 hi) {
+  return {__builtin_shufflevector(lo, lo, 0, 1, 2, 3), __builtin_shufflevector(lo, lo, 4, 5, 6, 7),
+          __builtin_shufflevector(hi, hi, 0, 1, 2, 3), __builtin_shufflevector(hi, hi, 4, 5, 6, 7)};
 }
 
 // Blended dual quaternion (real in lanes 0-3, dual in 4-7), each bone's sign
@@ -715,10 +722,15 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
       const size_t vi = static_cast<size_t>(v + i);
       const Idx* bones = bones_of<Idx>(job) + vi * k;
       const float* weights = job.weights + vi * k;
-      if constexpr (kSigned && !kLinear && (kKernel == Kernel::kCORRigid || kBlend)) {
-        Mat a;
-        blend_signed_dq_and_lbs(job, bones, weights, k, q[i], a);
-        mc[i] = point(a, (kBlend ? job.rest_positions : job.centers) + 3 * vi);
+      if constexpr (kSigned && (kKernel == Kernel::kCORRigid || kBlend)) {
+        v8 l, h;
+        blend_signed_dq_and_lbs(job, bones, weights, k, q[i], l, h);
+        if constexpr (kLinear) {
+          lo[i] = l;
+          hi[i] = h;
+        } else {
+          mc[i] = point(mat_of_halves(l, h), (kBlend ? job.rest_positions : job.centers) + 3 * vi);
+        }
         continue;
       }
       q[i] = kSigned ? blend_signed_dq(job, bones, weights, k)
