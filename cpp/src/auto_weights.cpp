@@ -122,6 +122,7 @@ struct Bvh {
   struct Tri {
     Vec3 a, e1, e2;
     int32_t v[3];
+    int32_t piece = 0;  // the connected piece of the mesh (set by orient)
   };
   std::vector<Node> nodes;
   std::vector<Tri> ordered;
@@ -256,9 +257,28 @@ struct Bvh {
     return t0 <= t1;
   }
 
-  // Whether the segment o + t d, t in (tmin, tmax), crosses a triangle that
-  // does not use vertex `skip`.
-  bool blocked(const Vec3& o, const Vec3& d, double tmin, double tmax, int32_t skip) const {
+  // Winds every triangle as its outward normal (reversed[t]: triangle t of
+  // the input is wound inwards) and records its piece of the mesh, so that a
+  // crossing's side and piece are known: a segment entering the volume
+  // crosses a triangle against its normal.
+  void orient(const std::vector<int8_t>& reversed, const std::vector<int32_t>& component) {
+    for (size_t i = 0; i < ordered.size(); ++i) {
+      Tri& tr = ordered[i];
+      if (reversed[order[i]]) {
+        std::swap(tr.e1, tr.e2);
+        std::swap(tr.v[1], tr.v[2]);
+      }
+      tr.piece = component[tr.v[0]];
+    }
+  }
+
+  // Calls stop(tri, entering) for each triangle that the segment o + t d,
+  // t in (tmin, tmax), crosses and that does not use vertex `skip`
+  // (entering: the segment runs against the triangle's normal), until stop
+  // returns true; returns whether it did.
+  template <class Stop>
+  bool crossings(const Vec3& o, const Vec3& d, double tmin, double tmax, int32_t skip,
+                 Stop&& stop) const {
     if (ordered.empty()) return false;
     Vec3 inv;
     for (int c = 0; c < 3; ++c)
@@ -271,7 +291,8 @@ struct Bvh {
       for (int32_t i = leaf.index; i < leaf.index + leaf.count; ++i) {
         const Tri& tr = ordered[i];
         if (tr.v[0] == skip || tr.v[1] == skip || tr.v[2] == skip) continue;
-        if (hits(o, d, tr, tmin, tmax)) return true;
+        bool entering;
+        if (hits(o, d, tr, tmin, tmax, &entering) && stop(tr, entering)) return true;
       }
       return false;
     };
@@ -294,8 +315,10 @@ struct Bvh {
     return false;
   }
 
-  static bool hits(const Vec3& o, const Vec3& d, const Tri& tr, double tmin, double tmax) {
-    // Moller-Trumbore.
+  static bool hits(const Vec3& o, const Vec3& d, const Tri& tr, double tmin, double tmax,
+                   bool* entering) {
+    // Moller-Trumbore. det = -d . (e1 x e2): positive where the segment runs
+    // against the triangle's normal.
     const Vec3& a = tr.a;
     const Vec3 &e1 = tr.e1, &e2 = tr.e2;
     const Vec3 h = cross(d, e2);
@@ -309,6 +332,7 @@ struct Bvh {
     const double v = dot(d, q) * inv;
     if (v < 0.0 || u + v > 1.0) return false;
     const double t = dot(e2, q) * inv;
+    *entering = det > 0;
     return t > tmin && t < tmax;
   }
 };
@@ -321,7 +345,8 @@ struct Bvh {
 std::vector<Vec3> oriented_normals(const std::vector<Vec3>& p,
                                    const std::vector<std::array<int32_t, 3>>& tris,
                                    const std::vector<int32_t>& component, int32_t components,
-                                   const std::vector<Vec3>& to_bone) {
+                                   const std::vector<Vec3>& to_bone,
+                                   std::vector<int8_t>* reversed) {
   const size_t nt = tris.size();
   struct Half {
     int64_t key;
@@ -406,6 +431,11 @@ std::vector<Vec3> oriented_normals(const std::vector<Vec3>& p,
     const double len = norm(nv);
     nv = len > 0 ? scale(nv, (facing[component[v]] > 0 ? -1.0 : 1.0) / len) : Vec3{0, 0, 0};
   }
+  // Each triangle's winding against its outward normal (the one the vertex
+  // normals are summed from).
+  reversed->resize(nt);
+  for (size_t t = 0; t < nt; ++t)
+    (*reversed)[t] = static_cast<int8_t>(flip[t] ^ (facing[component[tris[t][0]]] > 0 ? 1 : 0));
   return normals;
 }
 
@@ -677,7 +707,9 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
         }
       }
     });
-    normals = oriented_normals(p, tris, component, report.components, to_bone);
+    std::vector<int8_t> reversed;
+    normals = oriented_normals(p, tris, component, report.components, to_bone, &reversed);
+    if (d.visibility) bvh.orient(reversed, component);
   }
   mark("normals");
   auto source_distance = [&](int64_t v, int32_t b, Vec3* closest) {
@@ -687,6 +719,25 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     const double cosine = dist > 0 ? dot(away, normals[v]) / dist : 0.0;
     return dist / (0.5 * (cosine + 1.001));
   };
+  // The pieces of the mesh whose surface each bone passes through (a bone
+  // poking out of the skin, as rigs' arm and tail bones often do). Seen from
+  // a vertex, such a bone is not hidden by that piece's surface where the
+  // segment to it leaves the piece (the bone's point outside, beyond the
+  // skin the vertex is on): Blender's bone heat never counts a surface left
+  // from inside. A piece the bone does not pass through (a plate beside a
+  // limb, seeing a far bone through its own back) still hides it.
+  std::vector<std::vector<int32_t>> pierced(nb);
+  if (d.visibility)
+    for (int32_t b = 0; b < nb; ++b) {
+      auto& pieces = pierced[b];
+      bvh.crossings(heads[b], sub(tails[b], heads[b]), 0.0, 1.0, -1,
+                    [&](const Bvh::Tri& tr, bool) {
+                      pieces.push_back(tr.piece);
+                      return false;
+                    });
+      std::sort(pieces.begin(), pieces.end());
+      pieces.erase(std::unique(pieces.begin(), pieces.end()), pieces.end());
+    }
   std::vector<double> heat(n, 0.0);    // H per source: kHeat / d^2 at the nearest bone, or 0
   std::vector<int32_t> nearest(n, -1); // a visible nearest bone, or -1
   // The bones at the vertex's nearest distance (within 1e-4 of it, as Blender)
@@ -722,9 +773,17 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
         const double limit = mindist * (1 + 1e-4) + 1e-12 * diag;
         for (int32_t b = 0; b < nb && tie_count[v] < kTies; ++b) {
           if (dist[b] > limit) continue;
-          if (use_visibility && bvh.blocked(p[v], sub(closest[b], p[v]), 1e-6, 1.0 - 1e-6,
-                                            static_cast<int32_t>(v)))
-            continue;
+          if (use_visibility) {
+            // Hidden by a surface the segment enters, or leaves where the
+            // bone does not pass through that piece.
+            const auto& through = pierced[b];
+            const bool hidden = bvh.crossings(
+                p[v], sub(closest[b], p[v]), 1e-6, 1.0 - 1e-6, static_cast<int32_t>(v),
+                [&](const Bvh::Tri& tr, bool entering) {
+                  return entering || !std::binary_search(through.begin(), through.end(), tr.piece);
+                });
+            if (hidden) continue;
+          }
           if (nearest[v] < 0) nearest[v] = b;
           ties[static_cast<size_t>(v) * kTies + tie_count[v]++] = b;
         }

@@ -150,6 +150,35 @@ TEST(AutoWeightsHeat, NearestBoneBehindASurfaceGivesNoHeatToAFartherOne) {
   for (int v = 0; v < nv; ++v) EXPECT_GT(w[v * 2], 0.99) << "vertex " << v;
 }
 
+TEST(AutoWeightsHeat, BonePokingOutOfItsLimbIsSeenFromInside) {
+  // A limb whose second bone leans out through the skin near the tip (rigs
+  // often do: arm or tail bones not quite inside the mesh). A vertex on the
+  // far side of the limb has its nearest point on that bone outside the skin:
+  // the segment to it runs through the limb and leaves it just before the
+  // bone. A bone that passes through a piece's surface is not hidden by that
+  // piece where the segment leaves it (Blender's bone heat never counts a
+  // surface left from inside); before, every vertex on that side (35) had no
+  // heat. A piece the bone does not pass through still hides it (the plate
+  // of NearestBoneBehindASurfaceGivesNoHeatToAFartherOne, which Blender's
+  // rule would let see a far bone through its own back).
+  Mesh m;
+  add_tube(m, 0, 0, 0.25f, 0, 2, 24, 16);
+  const std::vector<float> heads{0, 0, 0.1f, 0, 0, 1.0f};
+  const std::vector<float> tails{0, 0, 1.0f, 0.35f, 0, 1.9f};
+  const int nv = static_cast<int>(m.positions.size() / 3);
+  for (bool reversed : {false, true}) {  // the sides come from the shape, not the winding
+    Mesh mm = m;
+    if (reversed)
+      for (size_t t = 0; t < mm.triangles.size() / 3; ++t)
+        std::swap(mm.triangles[3 * t + 1], mm.triangles[3 * t + 2]);
+    const Result r = solve(mm, heads, tails);
+    EXPECT_EQ(r.report.unseen_vertices, 0) << "reversed " << reversed;
+    const auto w = dense(r, nv, 2);
+    for (int v = 0; v < nv; ++v)
+      if (m.positions[3 * v + 2] > 1.7f) EXPECT_GT(w[v * 2 + 1], 0.99) << "vertex " << v;
+  }
+}
+
 TEST(AutoWeightsHeat, ThinPartBelongsToTheBoneInsideIt) {
   // A flat fin (an ear, a finger seen edge-on) along +Z, its bone inside it,
   // and a second bone just past the fin's thin edge, outside the surface and
