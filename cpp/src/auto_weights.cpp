@@ -451,12 +451,14 @@ struct UnionFind {
 
 // H = kHeat / d^2 (d: Blender's normal-weighted distance, below). With this
 // system's scaling (cotangent weights halved, barycentric vertex areas), 4 is
-// about the balance of Blender's bone heat on a clean tube. 6 is chosen on
-// real characters (benchmarks/auto_weights.py --characters: deviation from the
-// artist's weights over range-of-motion poses, docs/auto_weights.md) and the
-// bend-tube fixture: 4 is too soft on the Fox (mean above bone heat's), 8 too
-// sharp on the tube's smooth artist blend (1.2x bone heat's deviation).
-constexpr double kHeat = 6.0;
+// the balance of Blender's bone heat (its vertex area is twice the Voronoi
+// area and its rows are divided by it). Re-chosen on real characters once the
+// Laplacian kept its negative cotangents (benchmarks/auto_weights.py
+// --characters and --quality, docs/auto_weights.md, item 4): no value is at
+// or below bone heat on every case; 4 has the smallest excess over it (Fox x3
+// p99 +0.9%; 6, chosen with the clamped cotangents, +2.2%); 3 is too soft
+// (the bend tube 1.5x bone heat's deviation, the Fox's mean above it).
+constexpr double kHeat = 4.0;
 
 // Blender's trim of small weights (meshlaplacian.c): below kTrimEnd a
 // weight goes, up to kTrimStart it fades in, so tails do not reach far.
