@@ -267,30 +267,27 @@ void BoundSkin::deform(const DeformDesc& desc) {
   const bool use_table = needs_dq && slots <= kMaxSignTableSlots;
   const bool signed_palette = use_table && slots <= kMaxSignedPaletteSlots &&
                               static_cast<int64_t>(slots) * slots <= num_vertices_;
+  // The signed entries: multiplying by +-1 is exact, so the kernels'
+  // products are the same. Not for meshes with fewer vertices than the table
+  // has entries (it would cost more than it saves).
+  if (signed_palette) signed_dq_.resize(static_cast<size_t>(slots) * slots);
   if (use_table) {
     for (int32_t a = 0; a < slots; ++a) {
       const float* qa = dq_palette_[a].real;
       for (int32_t b = 0; b < slots; ++b) {
         const float* qb = dq_palette_[b].real;
         const float dot = (qb[0] * qa[0] + qb[1] * qa[1]) + (qb[2] * qa[2] + qb[3] * qa[3]);
-        sign_table_[static_cast<size_t>(a) * slots + b] = std::copysign(1.0f, dot);
-      }
-    }
-    // Multiplying by +-1 is exact: the kernels' products are the same. Not
-    // for meshes with fewer vertices than the table has entries (it would
-    // cost more than it saves).
-    if (signed_palette) {
-      signed_dq_.resize(static_cast<size_t>(slots) * slots);
-      for (int32_t a = 0; a < slots; ++a)
-        for (int32_t b = 0; b < slots; ++b) {
-          const float sign = sign_table_[static_cast<size_t>(a) * slots + b];
-          DualQuatf q = dq_palette_[b];
-          for (int c = 0; c < 4; ++c) {
-            q.real[c] *= sign;
-            q.dual[c] *= sign;
-          }
-          signed_dq_[static_cast<size_t>(a) * slots + b] = q;
+        const size_t ab = static_cast<size_t>(a) * slots + b;
+        const float sign = std::copysign(1.0f, dot);
+        sign_table_[ab] = sign;
+        if (!signed_palette) continue;
+        DualQuatf& q = signed_dq_[ab];
+        q = dq_palette_[b];
+        for (int c = 0; c < 4; ++c) {
+          q.real[c] *= sign;
+          q.dual[c] *= sign;
         }
+      }
     }
   }
   const bool scaled = any_scale || !fold;

@@ -58,12 +58,6 @@ SK_INLINE v16 load16(const ColumnAffine& a) {
   return r;
 }
 
-SK_INLINE Mat to_mat(v16 m) {
-  return {__builtin_shufflevector(m, m, 0, 1, 2, 3), __builtin_shufflevector(m, m, 4, 5, 6, 7),
-          __builtin_shufflevector(m, m, 8, 9, 10, 11),
-          __builtin_shufflevector(m, m, 12, 13, 14, 15)};
-}
-
 SK_INLINE Mat to_mat(const ColumnAffine& a) {
   Mat m;
   __builtin_memcpy(&m, a.c, sizeof m);
@@ -158,38 +152,60 @@ SK_INLINE void store_unit(float* out, v4 n) {
   store3(out, n * inv);
 }
 
-#if defined(__AVX512F__)
-// One 16-lane register per palette entry.
-template <class Idx>
-SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* weights,
-                    int32_t k) {
-  v16 acc = load16(palette[bones[0]]) * weights[0];
-  for (int32_t j = 1; j < k; ++j) acc += load16(palette[bones[j]]) * weights[j];
-  return to_mat(acc);
+// The affine map of two 8-lane halves (columns 0-1, columns 2-3).
+SK_INLINE Mat mat_of_halves(v8 lo, v8 hi) {
+  return {__builtin_shufflevector(lo, lo, 0, 1, 2, 3), __builtin_shufflevector(lo, lo, 4, 5, 6, 7),
+          __builtin_shufflevector(hi, hi, 0, 1, 2, 3), __builtin_shufflevector(hi, hi, 4, 5, 6, 7)};
 }
-#elif defined(__AVX__)
+
+// blend_rows: the blended map as two 8-lane halves (columns 0-1, columns
+// 2-3), what the 8-vertex steps transpose; blend(): the same as columns.
+// The same operations in the same order either way.
+#if defined(__AVX512F__) || defined(__AVX__)
+#if defined(__AVX__) && !defined(__AVX512F__)
 // Two 8-lane halves, one AVX2 register each (a 16-lane vector would be split
 // through memory here).
 SK_INLINE void load8x2(const ColumnAffine& a, v8& lo, v8& hi) {
   __builtin_memcpy(&lo, a.c, sizeof lo);
   __builtin_memcpy(&hi, a.c + 8, sizeof hi);
 }
+#endif
+
+template <class Idx>
+SK_INLINE void blend_rows(const ColumnAffine* palette, const Idx* bones, const float* weights,
+                          int32_t k, v8& lo, v8& hi) {
+#if defined(__AVX512F__)
+  // One 16-lane register per palette entry.
+  v16 acc = load16(palette[bones[0]]) * weights[0];
+  for (int32_t j = 1; j < k; ++j) acc += load16(palette[bones[j]]) * weights[j];
+  lo = __builtin_shufflevector(acc, acc, 0, 1, 2, 3, 4, 5, 6, 7);
+  hi = __builtin_shufflevector(acc, acc, 8, 9, 10, 11, 12, 13, 14, 15);
+#else
+  // Accumulated in locals (through the references, GCC copies the first
+  // entry to the destination and reads it back). Stored whole by the
+  // 8-vertex steps, the transpose's loads are forwarded from the stores (two
+  // 16-byte stores read back by one 32-byte load are not).
+  v8 l, h;
+  load8x2(palette[bones[0]], l, h);
+  l *= weights[0];
+  h *= weights[0];
+  for (int32_t j = 1; j < k; ++j) {
+    v8 a, b;
+    load8x2(palette[bones[j]], a, b);
+    l += a * weights[j];
+    h += b * weights[j];
+  }
+  lo = l;
+  hi = h;
+#endif
+}
 
 template <class Idx>
 SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* weights,
                     int32_t k) {
   v8 lo, hi;
-  load8x2(palette[bones[0]], lo, hi);
-  lo *= weights[0];
-  hi *= weights[0];
-  for (int32_t j = 1; j < k; ++j) {
-    v8 a, b;
-    load8x2(palette[bones[j]], a, b);
-    lo += a * weights[j];
-    hi += b * weights[j];
-  }
-  return {__builtin_shufflevector(lo, lo, 0, 1, 2, 3), __builtin_shufflevector(lo, lo, 4, 5, 6, 7),
-          __builtin_shufflevector(hi, hi, 0, 1, 2, 3), __builtin_shufflevector(hi, hi, 4, 5, 6, 7)};
+  blend_rows(palette, bones, weights, k, lo, hi);
+  return mat_of_halves(lo, hi);
 }
 #else
 // Baseline SSE2: four 4-lane columns.
@@ -212,42 +228,15 @@ SK_INLINE Mat blend(const ColumnAffine* palette, const Idx* bones, const float* 
   }
   return acc;
 }
-#endif
 
-// The blended map as two 8-lane halves (columns 0-1, columns 2-3), for the
-// 8-vertex steps that transpose eight of them: the same operations, in the
-// same order, as blend(). On AVX2 the halves are the accumulators
-// themselves: stored whole, the transpose's loads are forwarded from the
-// stores (two 16-byte stores read back by one 32-byte load are not).
 template <class Idx>
 SK_INLINE void blend_rows(const ColumnAffine* palette, const Idx* bones, const float* weights,
                           int32_t k, v8& lo, v8& hi) {
-#if defined(__AVX512F__)
-  v16 acc = load16(palette[bones[0]]) * weights[0];
-  for (int32_t j = 1; j < k; ++j) acc += load16(palette[bones[j]]) * weights[j];
-  lo = __builtin_shufflevector(acc, acc, 0, 1, 2, 3, 4, 5, 6, 7);
-  hi = __builtin_shufflevector(acc, acc, 8, 9, 10, 11, 12, 13, 14, 15);
-#elif defined(__AVX__)
-  // Accumulated in locals (through the references, GCC copies the first
-  // entry to the destination and reads it back).
-  v8 l, h;
-  load8x2(palette[bones[0]], l, h);
-  l *= weights[0];
-  h *= weights[0];
-  for (int32_t j = 1; j < k; ++j) {
-    v8 a, b;
-    load8x2(palette[bones[j]], a, b);
-    l += a * weights[j];
-    h += b * weights[j];
-  }
-  lo = l;
-  hi = h;
-#else
   const Mat m = blend(palette, bones, weights, k);
   lo = __builtin_shufflevector(m.c0, m.c1, 0, 1, 2, 3, 4, 5, 6, 7);
   hi = __builtin_shufflevector(m.c2, m.c3, 0, 1, 2, 3, 4, 5, 6, 7);
-#endif
 }
+#endif
 
 SK_INLINE v8 load8(const DualQuatf& q) {
   v8 r;
@@ -268,13 +257,14 @@ SK_INLINE v8 blend_signed_dq(const SkinningJob& job, const Idx* bones, const flo
   return acc;
 }
 
-// COR and BLEND with signed entries: blend_signed_dq and blend_rows() in one
-// pass over the influences, one byte offset per bone for both palettes (a DQ
-// entry is 32 bytes, an affine one 64: the same offset scaled by 2). The same
-// operations in the same order as the two separate blends.
+// COR and BLEND with signed entries: blend_signed_dq and blend_rows(). On
+// AVX2 in one pass over the influences, one byte offset per bone for both
+// palettes (a DQ entry is 32 bytes, an affine one 64: the same offset scaled
+// by 2); the same operations in the same order as the two separate blends.
 template <class Idx>
 SK_INLINE void blend_signed_dq_and_lbs(const SkinningJob& job, const Idx* bones,
                                        const float* weights, int32_t k, v8& q, v8& lo, v8& hi) {
+#if defined(__AVX__) && !defined(__AVX512F__)
   static_assert(sizeof(DualQuatf) == 32 && sizeof(ColumnAffine) == 64);
   const char* row = reinterpret_cast<const char*>(job.signed_dq +
                                                   static_cast<size_t>(bones[0]) * job.palette_size);
@@ -287,20 +277,6 @@ SK_INLINE void blend_signed_dq_and_lbs(const SkinningJob& job, const Idx* bones,
   size_t off = static_cast<size_t>(bones[0]) * 32;
   const float w0 = weights[0];
   v8 acc = at(row + off) * w0;
-#if defined(__AVX512F__)
-  v16 a;
-  __builtin_memcpy(&a, lbs + 2 * off, sizeof a);
-  a *= w0;
-  for (int32_t j = 1; j < k; ++j) {
-    off = static_cast<size_t>(bones[j]) * 32;
-    acc += at(row + off) * weights[j];
-    v16 b;
-    __builtin_memcpy(&b, lbs + 2 * off, sizeof b);
-    a += b * weights[j];
-  }
-  lo = __builtin_shufflevector(a, a, 0, 1, 2, 3, 4, 5, 6, 7);
-  hi = __builtin_shufflevector(a, a, 8, 9, 10, 11, 12, 13, 14, 15);
-#elif defined(__AVX__)
   v8 l = at(lbs + 2 * off) * w0, h = at(lbs + 2 * off + 32) * w0;
   for (int32_t j = 1; j < k; ++j) {
     off = static_cast<size_t>(bones[j]) * 32;
@@ -309,20 +285,13 @@ SK_INLINE void blend_signed_dq_and_lbs(const SkinningJob& job, const Idx* bones,
     l += at(lbs + 2 * off) * w;
     h += at(lbs + 2 * off + 32) * w;
   }
+  q = acc;
   lo = l;
   hi = h;
 #else
-  (void)lbs;
-  for (int32_t j = 1; j < k; ++j) acc += at(row + static_cast<size_t>(bones[j]) * 32) * weights[j];
+  q = blend_signed_dq(job, bones, weights, k);
   blend_rows(job.lbs_palette, bones, weights, k, lo, hi);
 #endif
-  q = acc;
-}
-
-// The affine map of blend_rows' halves (columns 0-1, 2-3).
-SK_INLINE Mat mat_of_halves(v8 lo, v8 hi) {
-  return {__builtin_shufflevector(lo, lo, 0, 1, 2, 3), __builtin_shufflevector(lo, lo, 4, 5, 6, 7),
-          __builtin_shufflevector(hi, hi, 0, 1, 2, 3), __builtin_shufflevector(hi, hi, 4, 5, 6, 7)};
 }
 
 // Blended dual quaternion (real in lanes 0-3, dual in 4-7), each bone's sign
@@ -696,6 +665,8 @@ void run_range(const SkinningJob& shared_job, int64_t begin, int64_t end) {
 template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK,
           bool kStream, bool kSigned>
 int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
+  // Only positions stream (stream_outputs): normals and tangents are plain.
+  static_assert(!(kStream && (kNormals || kTangents)));
   // A copy the stores cannot alias (the outputs are written through memcpy,
   // which may alias anything): its fields stay in registers instead of
   // being reloaded for every vertex.
@@ -707,7 +678,7 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
     if (!kStream) prefetch_out(job.out_positions, v, end);
-    if (!kStream && kNormals) prefetch_out(job.out_normals, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
     v8 q[8];
     // COR: the LBS image of each vertex's center; BLEND: of its position.
     v4 mc[8];
@@ -798,22 +769,22 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
         // cof(M) n: columns c1 x c2, c2 x c0, c0 x c1.
         const Soa3 n = load_soa(job.rest_normals + i3);
         const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
-        store_soa<kStream>(job.out_normals + i3,
+        store_soa(job.out_normals + i3,
                   unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
                          k0.z * n.x + k1.z * n.y + k2.z * n.z}));
       }
       if (kTangents) {
         const Soa3 t = load_soa(job.rest_tangents + i3);
-        store_soa<kStream>(job.out_tangents + i3,
+        store_soa(job.out_tangents + i3,
                   unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
                          c0.z * t.x + c1.z * t.y + c2.z * t.z}));
       }
     } else {
       if (kNormals)
         // Unit rest normals, rotated (as run_range's).
-        store_soa<kStream>(job.out_normals + i3, rotate8(w, u, s, load_soa(job.rest_normals + i3)));
+        store_soa(job.out_normals + i3, rotate8(w, u, s, load_soa(job.rest_normals + i3)));
       if (kTangents)
-        store_soa<kStream>(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
+        store_soa(job.out_tangents + i3, unit8(rotate8(w, u, s, load_soa(job.rest_tangents + i3))));
     }
   }
   return v;
@@ -823,7 +794,7 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
 // (contiguous palette rows), then the 8 maps transposed so that positions,
 // cofactor normals, tangents and their normalization run one vertex per
 // lane (the same operations, in the same order, as run_range's).
-template <bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK, bool kStream>
+template <bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
 int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   // A copy the stores cannot alias (the outputs are written through memcpy,
   // which may alias anything): its fields stay in registers instead of
@@ -833,8 +804,8 @@ int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
-    if (!kStream) prefetch_out(job.out_positions, v, end);
-    if (!kStream && kNormals) prefetch_out(job.out_normals, v, end);
+    prefetch_out(job.out_positions, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
     v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
 #pragma GCC unroll 8
     for (int i = 0; i < 8; ++i) {
@@ -851,17 +822,17 @@ int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
     Soa3 out{c0.x * p.x + c1.x * p.y + c2.x * p.z + c3.x, c0.y * p.x + c1.y * p.y + c2.y * p.z + c3.y,
              c0.z * p.x + c1.z * p.y + c2.z * p.z + c3.z};
     if (kOffsets) out = sub(out, p);
-    store_soa<kStream>(job.out_positions + i3, out);
+    store_soa(job.out_positions + i3, out);
     if (kNormals) {
       const Soa3 n = load_soa(job.rest_normals + i3);
       const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
-      store_soa<kStream>(job.out_normals + i3,
+      store_soa(job.out_normals + i3,
                 unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
                        k0.z * n.x + k1.z * n.y + k2.z * n.z}));
     }
     if (kTangents) {
       const Soa3 t = load_soa(job.rest_tangents + i3);
-      store_soa<kStream>(job.out_tangents + i3,
+      store_soa(job.out_tangents + i3,
                 unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
                        c0.z * t.x + c1.z * t.y + c2.z * t.z}));
     }
@@ -914,7 +885,7 @@ void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
     }
   }
   if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
-    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK, kStream>(job, begin, end);
+    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
   if constexpr (kKernel == Kernel::kLBS && !kNormals && !kTangents && kStream)
     begin = run_lbs4<kOffsets, Idx, kK>(job, begin, end);
   run_range<kKernel, kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);

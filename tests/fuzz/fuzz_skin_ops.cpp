@@ -68,19 +68,15 @@ struct Frame {
   bool moderate = true;  // finite, bounded inputs: finite outputs promised
 };
 
-// The largest row sum of the 3x3 linear part of a row-major 4x4.
-double norm_inf_linear(const double* m) {
+// The largest row sum of a row-major 4x4's top three rows, over its first
+// `columns` columns (3: the linear part only).
+double norm_inf(const double* m, int columns = 4) {
   double n = 0.0;
-  for (int r = 0; r < 3; ++r)
-    n = std::max(n, std::fabs(m[4 * r]) + std::fabs(m[4 * r + 1]) + std::fabs(m[4 * r + 2]));
-  return n;
-}
-
-double norm_inf(const double* m) {
-  double n = 0.0;
-  for (int r = 0; r < 3; ++r)
-    n = std::max(n, std::fabs(m[4 * r]) + std::fabs(m[4 * r + 1]) + std::fabs(m[4 * r + 2]) +
-                        std::fabs(m[4 * r + 3]));
+  for (int r = 0; r < 3; ++r) {
+    double row = 0.0;
+    for (int c = 0; c < columns; ++c) row += std::fabs(m[4 * r + c]);
+    n = std::max(n, row);
+  }
   return n;
 }
 
@@ -370,7 +366,7 @@ void op_vertex_matrices(FuzzedDataProvider& in, Target& t, bool& failed) {
   // that moves a millimetre mesh a hundred units away and scales it by 20
   // makes that 1e-4 of the mesh (regressions/fuzz_skin_ops/
   // far-scaled-space-rounds-in-armature-space).
-  const double post_linear = f.post_null ? 1.0 : norm_inf_linear(f.post.get());
+  const double post_linear = f.post_null ? 1.0 : norm_inf(f.post.get(), 3);
   const double pre_norm = f.pre_null ? 1.0 : norm_inf(f.pre.get());
   for (int32_t v = 0; v < m.nv; ++v) {
     const float* a = &matrices[12 * size_t(v)];
