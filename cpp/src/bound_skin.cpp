@@ -91,13 +91,19 @@ bool aligned16(const void* p) { return (reinterpret_cast<uintptr_t>(p) & 15u) ==
 // Streaming stores need 16-byte aligned outputs (NumPy's and Blender's large
 // arrays are); the kernels' steps then fall on 16-byte boundaries (blocks
 // start at multiples of 64 vertices).
-bool stream_outputs(const DeformDesc& desc, int32_t num_vertices) {
-  // Positions only: two streams of streaming stores (positions and normals)
-  // whose addresses are close modulo 4 KB (NumPy's and malloc's large
-  // arrays often are) ran at half the speed of plain stores on the
-  // development machine (AMD Zen 3), and no faster where they were not.
-  return num_vertices >= BoundSkin::kStreamMinVertices && aligned16(desc.out_positions) &&
-         !desc.out_normals && !desc.out_tangents;
+// Only the kernels with 8-vertex steps stream; with normals only COR and
+// BLEND (the normals staged in L1 and streamed a chunk at a time,
+// run_staged): on the development machine (AMD Zen 3, 1M vertices, thread
+// CPU time) that took COR+normals from 9.5-9.8 to 8.3-8.5 ms and
+// BLEND+normals from 11.2 to 10.3-10.4 ms, but LBS+normals from 5.6-5.7 to
+// 5.9-6.1 and DQS+normals from 6.2 to 7.3, which keep plain stores. Never
+// with tangents.
+bool stream_outputs(const DeformDesc& desc, int32_t num_vertices, Kernel kernel) {
+  const bool staged = kernel == Kernel::kCORRigid || kernel == Kernel::kBlendRigid;
+  const bool steps = staged || kernel == Kernel::kLBS || kernel == Kernel::kDQSRigid;
+  return steps && num_vertices >= BoundSkin::kStreamMinVertices &&
+         aligned16(desc.out_positions) && !desc.out_tangents &&
+         (!desc.out_normals || (staged && aligned16(desc.out_normals)));
 }
 
 }  // namespace
@@ -320,7 +326,7 @@ void BoundSkin::deform(const DeformDesc& desc) {
   job.out_positions = desc.out_positions;
   job.out_normals = desc.out_normals;
   job.out_tangents = desc.out_tangents;
-  job.stream_outputs = stream_outputs(desc, num_vertices_);
+  job.stream_outputs = stream_outputs(desc, num_vertices_, job.kernel);
   last_streamed_ = job.stream_outputs;
 
   // Threads only from 16k vertices each (below that a thread costs more than

@@ -579,9 +579,10 @@ TEST(Methods, BoneSlotWidthDoesNotChangeBits) {
 // output is 16-byte aligned: the same bits as the plain stores an output one
 // float off alignment gets, for every method, on every instruction set and
 // thread count (a size with 8-vertex steps, 4-vertex steps and a
-// remainder). With normals nothing streams (two streams of streaming stores
-// ran at half speed, see BoundSkin::kStreamMinVertices), and an aligned and a
-// misaligned output still get the same bits.
+// remainder). With normals, COR and BLEND stream both (the normals staged
+// in L1 a chunk at a time, see run_staged) and LBS and DQS nothing; aligned
+// positions with misaligned normals stream nothing, and still get the same
+// bits.
 TEST(Methods, StreamingStoresGiveTheSameBitsAsPlainStores) {
   const Scene s = make_scene(BoundSkin::kStreamMinVertices + 13, false);
   BoundSkin skin = bind_scene(s);
@@ -607,16 +608,24 @@ TEST(Methods, StreamingStoresGiveTheSameBitsAsPlainStores) {
           d.out_positions = p_al.data();
           d.out_normals = normals ? n_al.data() : nullptr;
           skin.deform(d);
-          ASSERT_EQ(skin.last_frame_streamed(), !normals);
+          ASSERT_EQ(skin.last_frame_streamed(),
+                    !normals || m == Method::kCOR || m == Method::kBlend);
           d.out_positions = p_off.data() + 1;
           d.out_normals = normals ? n_off.data() + 1 : nullptr;
           skin.deform(d);
           ASSERT_FALSE(skin.last_frame_streamed());
           ASSERT_TRUE(std::equal(p_al.begin(), p_al.begin() + n3, p_off.begin() + 1))
               << isa_name(isa) << " method " << int(m) << " threads " << threads;
-          if (normals)
+          if (normals) {
             ASSERT_TRUE(std::equal(n_al.begin(), n_al.begin() + n3, n_off.begin() + 1))
                 << isa_name(isa) << " method " << int(m) << " threads " << threads;
+            // Aligned positions, misaligned normals: nothing streams.
+            d.out_positions = p_off.data();
+            skin.deform(d);
+            ASSERT_FALSE(skin.last_frame_streamed());
+            ASSERT_TRUE(std::equal(p_al.begin(), p_al.begin() + n3, p_off.begin()))
+                << isa_name(isa) << " method " << int(m) << " threads " << threads;
+          }
           ++compared;
         }
       }
@@ -626,6 +635,18 @@ TEST(Methods, StreamingStoresGiveTheSameBitsAsPlainStores) {
   BoundSkin small_skin = bind_scene(small);
   run(small_skin, small, Method::kLBS, DqsScale::kTwoPhase, glm::dmat4(1.0));
   EXPECT_FALSE(small_skin.last_frame_streamed());
+  // Nor does a frame with bone scale (the kernels without 8-vertex steps).
+  const Scene scaled = make_scene(BoundSkin::kStreamMinVertices + 13, true);
+  BoundSkin scaled_skin = bind_scene(scaled);
+  const auto scaled_pose = row_major(scaled.pose);
+  DeformDesc d;
+  d.method = Method::kDQS;
+  d.num_bones = kBones;
+  d.pose_matrices = scaled_pose.data();
+  d.out_positions = p_al.data();
+  scaled_skin.deform(d);
+  EXPECT_TRUE(scaled_skin.last_frame_scaled());
+  EXPECT_FALSE(scaled_skin.last_frame_streamed());
 }
 
 TEST(Methods, MissingPerVertexDataAndUnsupportedIsaAreClearErrors) {
