@@ -71,14 +71,27 @@ def reopen(idnames):
     layout_fit.install()
 
 
+OPENED = {}
+
+
 def open_panel(idname):
     """A panel already drawn closed, opened: the same panel under a new name,
-    without DEFAULT_CLOSED, drawn below the closed one; its draws are
-    recorded under the original name."""
+    without DEFAULT_CLOSED, drawn in its place (the closed one unregistered
+    until close_panel); its draws are recorded under the original name."""
     original = getattr(bpy.types, idname)
-    bpy.utils.register_class(type(idname + "_opened", (original,), {
+    opened = type(idname + "_opened", (original,), {
         "bl_idname": idname + "_opened",
-        "bl_options": set(original.bl_options) - {'DEFAULT_CLOSED'}}))
+        "bl_options": set(original.bl_options) - {'DEFAULT_CLOSED'}})
+    bpy.utils.unregister_class(original)
+    bpy.utils.register_class(opened)
+    OPENED[idname] = (original, opened)
+
+
+def close_panel(idname):
+    """The panel open_panel opened, closed again: the original back."""
+    original, opened = OPENED.pop(idname)
+    bpy.utils.unregister_class(opened)
+    bpy.utils.register_class(original)
 
 
 class SKINKIT_PT_fit_selftest(bpy.types.Panel):
@@ -296,6 +309,7 @@ def steps(n):
         return 1.0
     if n == 12:
         fits("a corrective", ["SKINKIT_PT_skinning", "SKINKIT_PT_correctives"])
+        close_panel("SKINKIT_PT_correctives")
         # IK "+" from Object Mode: from the active bone, named after it.
         select(arm)
         arm.data.bones.active = arm.data.bones["Wrist"]
