@@ -246,7 +246,7 @@ void BoundSkin::deform(const DeformDesc& desc) {
     const glm::dmat4 skin = pose * inverse_bind_[i];
     lbs_palette_[i] = to_affine(post * skin * pre);
     if (!needs_dq) continue;
-    const RigidScale split = split_rigid_scale(bind_[i], pose);
+    const RigidScale split = split_rigid_scale(bind_[i], inverse_bind_[i], pose, skin);
     any_scale = any_scale || split.scaled;
     if (fold) {
       dq_palette_[i] = dual_quaternion_from_rigid(post * split.rigid * pre);
@@ -269,8 +269,14 @@ void BoundSkin::deform(const DeformDesc& desc) {
   cor_palette_[id] = scale_palette_[id];
   // The sign rule as a table for small palettes (a lookup per influence
   // instead of a dot product); the same decisions as the loop's own test.
+  // Only where the mesh has at least as many influences as the table has
+  // entries: below that the table costs more than the dot products it saves
+  // (64 vertices, 64 bones: 36 -> 20 us a DQS frame).
   const int32_t slots = num_bones_ + 1;
-  const bool use_table = needs_dq && slots <= kMaxSignTableSlots;
+  const bool use_table =
+      needs_dq && slots <= kMaxSignTableSlots &&
+      static_cast<int64_t>(slots) * slots <=
+          static_cast<int64_t>(num_vertices_) * influences_.per_vertex;
   const bool signed_palette = use_table && slots <= kMaxSignedPaletteSlots &&
                               static_cast<int64_t>(slots) * slots <= num_vertices_;
   // The signed entries: multiplying by +-1 is exact, so the kernels'

@@ -77,7 +77,11 @@ glm::dmat3 rotation_frame(const glm::dmat3& m) {
 
 RigidScale split_rigid_scale(const glm::dmat4& rest, const glm::dmat4& pose) {
   const glm::dmat4 inv_rest = glm::inverse(rest);
-  const glm::dmat4 b = pose * inv_rest;
+  return split_rigid_scale(rest, inv_rest, pose, pose * inv_rest);
+}
+
+RigidScale split_rigid_scale(const glm::dmat4& rest, const glm::dmat4& inv_rest,
+                             const glm::dmat4& pose, const glm::dmat4& b) {
   const glm::dvec3 size(glm::length(glm::dvec3(pose[0])), glm::length(glm::dvec3(pose[1])),
                         glm::length(glm::dvec3(pose[2])));
   const glm::dvec3 dscale = size - glm::dvec3(1.0);

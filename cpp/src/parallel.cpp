@@ -141,7 +141,11 @@ int32_t default_thread_count() {
     const long v = std::strtol(env, nullptr, 10);
     if (v >= 1) return static_cast<int32_t>(std::min<long>(v, kMaxThreads));
   }
-  return std::clamp(static_cast<int32_t>(std::thread::hardware_concurrency()), 1, kMaxThreads);
+  // Once: glibc's hardware_concurrency() reads /sys on every call (an open,
+  // a read and a close, several microseconds of a small mesh's frame).
+  static const int32_t cores =
+      std::clamp(static_cast<int32_t>(std::thread::hardware_concurrency()), 1, kMaxThreads);
+  return cores;
 }
 
 void parallel_for(int64_t n, int64_t min_chunk, int32_t threads,

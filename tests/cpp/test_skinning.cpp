@@ -218,9 +218,11 @@ TEST(Skinning, DqsBlendsAlongTheShorterArc) {
   // dual parts (translations) count too. Bound with extra unused bones, the
   // same skin takes each of the kernels' three sign paths: entries signed per
   // pivot (small palettes, at least as many vertices as the palette has
-  // pairs: 16 copies of the vertex), a table of signs, a dot product per
-  // influence.
-  constexpr int32_t nv = 16;
+  // pairs), a table of signs (at least as many influences as the table has
+  // entries: 103^2 <= 5400 x 2), a dot product per influence. 5400 copies of
+  // the vertex.
+  constexpr int32_t nv = 5400;
+  static_assert(103 * 103 <= 2 * nv);
   std::vector<float> p;
   std::vector<int32_t> offsets, bones;
   std::vector<float> weights;

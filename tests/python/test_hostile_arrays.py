@@ -40,7 +40,15 @@ def setup():
     return pos.astype(np.float32), nrm.astype(np.float32), idx.astype(np.int32), wts.astype(np.float32), bind, pose
 
 
-@pytest.mark.parametrize("make", [misaligned, strided])
+def read_only(a):
+    """A read-only copy of a (the gateway then passes it by its address
+    instead of over its buffer)."""
+    b = np.array(a, copy=True)
+    b.flags.writeable = False
+    return b
+
+
+@pytest.mark.parametrize("make", [misaligned, strided, read_only])
 def test_misaligned_and_strided_inputs_give_the_aligned_result(make):
     pos, nrm, idx, wts, bind, pose = setup()
     expected = sk.dqs(pos, pose, idx, wts)

@@ -27,6 +27,8 @@ def _checked(array, name, shape, kinds):
 
 
 def _packed(a, dtype):
+    if a.dtype.type is dtype and a.flags.c_contiguous and a.flags.aligned:
+        return a  # as it is (np.require costs microseconds even then)
     # 'A': aligned. ascontiguousarray alone passes a misaligned view through
     # (a numpy array over a byte buffer at an odd offset).
     return np.require(a, dtype=dtype, requirements=("C", "A"))

@@ -192,7 +192,13 @@ def _pointer(ctype, dtype):
                 or not array.flags.c_contiguous or not array.flags.aligned):
             raise TypeError("SkinKit internal error: an unpacked array reached the native "
                             "library (%s)" % getattr(array, "dtype", type(array).__name__))
-        return array.ctypes.data_as(ctypes.POINTER(ctype))
+        if array.flags.writeable and array.size:
+            # A reference to the array's first element over its own buffer
+            # (keeping the array alive, as data_as does): a fifth of
+            # data_as's cost, which was most of a small mesh's frame.
+            return ctypes.byref(ctype.from_buffer(array))
+        return array.ctypes.data_as(pointer_type)
+    pointer_type = ctypes.POINTER(ctype)
     return convert
 
 

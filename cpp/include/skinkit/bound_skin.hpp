@@ -102,7 +102,8 @@ class BoundSkin {
   bool last_frame_streamed() const { return last_streamed_; }
   // The DQ blend's sign rule (each influence in the heaviest one's
   // hemisphere): palettes up to this size get a per-frame table of signs
-  // (<= 64 KB) instead of a dot product per influence.
+  // (<= 64 KB) instead of a dot product per influence, where the mesh has
+  // at least as many influences (#V x K) as the table has entries.
   static constexpr int32_t kMaxSignTableSlots = 128;
   // Up to this many palette slots (and from as many vertices as slots^2) the
   // DQ entries are also kept with each pivot's signs applied (slots^2

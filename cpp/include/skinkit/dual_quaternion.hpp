@@ -35,5 +35,9 @@ struct RigidScale {
   bool scaled = false;
 };
 RigidScale split_rigid_scale(const glm::dmat4& rest, const glm::dmat4& pose);
+// The same, given rest^-1 and B = pose * rest^-1 already (per frame: no
+// inverse of the rest matrix per bone).
+RigidScale split_rigid_scale(const glm::dmat4& rest, const glm::dmat4& inv_rest,
+                             const glm::dmat4& pose, const glm::dmat4& b);
 
 }  // namespace skinkit
