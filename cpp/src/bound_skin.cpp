@@ -91,19 +91,18 @@ bool aligned16(const void* p) { return (reinterpret_cast<uintptr_t>(p) & 15u) ==
 // Streaming stores need 16-byte aligned outputs (NumPy's and Blender's large
 // arrays are); the kernels' steps then fall on 16-byte boundaries (blocks
 // start at multiples of 64 vertices).
-// Only the kernels with 8-vertex steps stream; with normals only COR and
-// BLEND (the normals staged in L1 and streamed a chunk at a time,
-// run_staged): on the development machine (AMD Zen 3, 1M vertices, thread
-// CPU time) that took COR+normals from 9.5-9.8 to 8.3-8.5 ms and
-// BLEND+normals from 11.2 to 10.3-10.4 ms, but LBS+normals from 5.6-5.7 to
-// 5.9-6.1 and DQS+normals from 6.2 to 7.3, which keep plain stores. Never
-// with tangents.
+// Positions only, and only from the kernels with 8-vertex steps (LBS, and
+// DQS, COR and BLEND without bone scale): two streams of streaming stores
+// (positions and normals) whose addresses are close modulo 4 KB (NumPy's and
+// malloc's large arrays often are) ran at half the speed of plain stores on
+// the development machine (AMD Zen 3), and no faster where they were not.
+// Staging the normals in L1 and streaming them out 256 vertices at a time
+// (one stream at a time) was no faster either (docs/performance.md).
 bool stream_outputs(const DeformDesc& desc, int32_t num_vertices, Kernel kernel) {
-  const bool staged = kernel == Kernel::kCORRigid || kernel == Kernel::kBlendRigid;
-  const bool steps = staged || kernel == Kernel::kLBS || kernel == Kernel::kDQSRigid;
+  const bool steps = kernel == Kernel::kLBS || kernel == Kernel::kDQSRigid ||
+                     kernel == Kernel::kCORRigid || kernel == Kernel::kBlendRigid;
   return steps && num_vertices >= BoundSkin::kStreamMinVertices &&
-         aligned16(desc.out_positions) && !desc.out_tangents &&
-         (!desc.out_normals || (staged && aligned16(desc.out_normals)));
+         aligned16(desc.out_positions) && !desc.out_normals && !desc.out_tangents;
 }
 
 }  // namespace
@@ -271,7 +270,7 @@ void BoundSkin::deform(const DeformDesc& desc) {
   // instead of a dot product); the same decisions as the loop's own test.
   // Only where the mesh has at least as many influences as the table has
   // entries: below that the table costs more than the dot products it saves
-  // (64 vertices, 64 bones: 36 -> 20 us a DQS frame).
+  // (64 vertices, 64 bones: 36 -> 16 us a DQS frame).
   const int32_t slots = num_bones_ + 1;
   const bool use_table =
       needs_dq && slots <= kMaxSignTableSlots &&

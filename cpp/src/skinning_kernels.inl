@@ -665,8 +665,8 @@ void run_range(const SkinningJob& shared_job, int64_t begin, int64_t end) {
 template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK,
           bool kStream, bool kSigned>
 int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
-  // Only positions stream: with kStream the normals and tangents are plain
-  // stores into run_staged's buffer in L1.
+  // Only positions stream (stream_outputs): normals and tangents are plain.
+  static_assert(!(kStream && (kNormals || kTangents)));
   // A copy the stores cannot alias (the outputs are written through memcpy,
   // which may alias anything): its fields stay in registers instead of
   // being reloaded for every vertex.
@@ -678,7 +678,7 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
     if (!kStream) prefetch_out(job.out_positions, v, end);
-    if (kNormals && !kStream) prefetch_out(job.out_normals, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
     v8 q[8];
     // COR: the LBS image of each vertex's center; BLEND: of its position.
     v4 mc[8];
@@ -794,9 +794,7 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
 // (contiguous palette rows), then the 8 maps transposed so that positions,
 // cofactor normals, tangents and their normalization run one vertex per
 // lane (the same operations, in the same order, as run_range's).
-// kStream: the positions with streaming stores (the normals and tangents
-// plain: run_staged gives them a buffer in L1).
-template <bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK, bool kStream>
+template <bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK>
 int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   // A copy the stores cannot alias (the outputs are written through memcpy,
   // which may alias anything): its fields stay in registers instead of
@@ -806,8 +804,8 @@ int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   const int32_t k = kK > 0 ? kK : job.influences_per_vertex;
   int64_t v = begin;
   for (; v + 8 <= end; v += 8) {
-    if (!kStream) prefetch_out(job.out_positions, v, end);
-    if (kNormals && !kStream) prefetch_out(job.out_normals, v, end);
+    prefetch_out(job.out_positions, v, end);
+    if (kNormals) prefetch_out(job.out_normals, v, end);
     v8 lo[8], hi[8];  // per vertex: columns 0-1, columns 2-3
 #pragma GCC unroll 8
     for (int i = 0; i < 8; ++i) {
@@ -824,7 +822,7 @@ int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
     Soa3 out{c0.x * p.x + c1.x * p.y + c2.x * p.z + c3.x, c0.y * p.x + c1.y * p.y + c2.y * p.z + c3.y,
              c0.z * p.x + c1.z * p.y + c2.z * p.z + c3.z};
     if (kOffsets) out = sub(out, p);
-    store_soa<kStream>(job.out_positions + i3, out);
+    store_soa(job.out_positions + i3, out);
     if (kNormals) {
       const Soa3 n = load_soa(job.rest_normals + i3);
       const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
@@ -867,8 +865,8 @@ int64_t run_lbs4(const SkinningJob& shared_job, int64_t begin, int64_t end) {
   return v;
 }
 
-// kStream: the positions of the whole steps with streaming stores, the rest
-// (fewer than 8 vertices) with plain ones; the caller fences (stream_fence).
+// kStream: the whole steps with streaming stores, the rest (fewer than 8
+// vertices) with plain ones.
 template <Kernel kKernel, bool kNormals, bool kTangents, bool kOffsets, class Idx, int kK = 0,
           bool kStream = false>
 void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
@@ -887,65 +885,11 @@ void run_block(const SkinningJob& job, int64_t begin, int64_t end) {
     }
   }
   if constexpr (kKernel == Kernel::kLBS && (kNormals || kTangents))
-    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK, kStream>(job, begin, end);
+    begin = run_lbs8<kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
   if constexpr (kKernel == Kernel::kLBS && !kNormals && !kTangents && kStream)
     begin = run_lbs4<kOffsets, Idx, kK>(job, begin, end);
   run_range<kKernel, kNormals, kTangents, kOffsets, Idx, kK>(job, begin, end);
-}
-
-// The job from vertex `first` on (its vertex 0 is the job's `first`): every
-// per-vertex array advanced.
-SK_INLINE SkinningJob job_from(const SkinningJob& job, int64_t first) {
-  const size_t v = static_cast<size_t>(first), k = static_cast<size_t>(job.influences_per_vertex);
-  SkinningJob sub = job;
-  const auto advance = [](auto*& p, size_t n) {
-    if (p) p += n;
-  };
-  advance(sub.rest_positions, 3 * v);
-  advance(sub.rest_normals, 3 * v);
-  advance(sub.rest_tangents, 3 * v);
-  advance(sub.bones, k * v);
-  advance(sub.bones_u8, k * v);
-  advance(sub.bones_u16, k * v);
-  advance(sub.weights, k * v);
-  advance(sub.blend_factors, v);
-  advance(sub.centers, 3 * v);
-  advance(sub.out_positions, 3 * v);
-  advance(sub.out_normals, 3 * v);
-  advance(sub.out_tangents, 3 * v);
-  advance(sub.out_matrices, 12 * v);
-  return sub;
-}
-
-// Positions and normals, both streamed (stream_outputs: COR and BLEND, where
-// it was measured faster than plain stores). Two interleaved
-// streams of streaming stores ran at half the speed of plain stores on the
-// development machine (AMD Zen 3) where the two outputs sat close modulo
-// 4 KB, and no faster elsewhere; one stream at a time runs at full speed. So
-// each chunk of kStagedVertices writes its positions streamed and its
-// normals into a buffer in L1, then streams that buffer out in one run: a
-// vertex moves 68 bytes instead of the 92 of plain stores (no line read
-// before writing either output). The same bits as run_block.
-constexpr int64_t kStagedVertices = 256;  // 3 KB of normals
-
-template <Kernel kKernel, class Idx, int kK>
-void run_staged(const SkinningJob& job, int64_t begin, int64_t end) {
-  alignas(64) float normals[3 * kStagedVertices];
-  for (int64_t c = begin; c < end; c += kStagedVertices) {
-    const int64_t n = end - c < kStagedVertices ? end - c : kStagedVertices;
-    SkinningJob sub = job_from(job, c);
-    float* out = sub.out_normals;
-    sub.out_normals = normals;
-    run_block<kKernel, true, false, false, Idx, kK, true>(sub, 0, n);
-    // c - begin is a multiple of kStagedVertices: out is 16-byte aligned.
-    const int64_t floats = 3 * n, whole = floats & ~int64_t{3};
-    for (int64_t i = 0; i < whole; i += 4) {
-      v4 x;
-      __builtin_memcpy(&x, normals + i, sizeof x);
-      stream4(out + i, x);
-    }
-    for (int64_t i = whole; i < floats; ++i) out[i] = normals[i];
-  }
+  if constexpr (kStream) stream_fence();
 }
 
 template <Kernel kKernel, class Idx>
@@ -953,24 +897,16 @@ void run_kernel_idx(const SkinningJob& job, int64_t begin, int64_t end) {
   const bool normals = job.out_normals && job.rest_normals;
   const bool tangents = job.out_tangents && job.rest_tangents;
   const int sel = (normals ? 4 : 0) | (tangents ? 2 : 0) | (job.output_offsets ? 1 : 0);
-  // Outputs far larger than the caches (of the kernels with whole-step
-  // paths; positions, or positions and normals, see stream_outputs):
-  // streaming stores.
+  // Positions far larger than the caches (of the kernels with whole-step
+  // paths; not with normals or tangents, see stream_outputs): streaming
+  // stores.
   constexpr bool kSteps = kKernel == Kernel::kLBS || kKernel == Kernel::kDQSRigid ||
                           kKernel == Kernel::kCORRigid || kKernel == Kernel::kBlendRigid;
   if constexpr (kSteps) {
-    constexpr bool kStaged = kKernel == Kernel::kCORRigid || kKernel == Kernel::kBlendRigid;
-    if (job.stream_outputs && (sel == 0 || (kStaged && sel == 4))) {
-      const bool four = job.influences_per_vertex == 4;
-      if (sel == 0) {
-        if (four) run_block<kKernel, false, false, false, Idx, 4, true>(job, begin, end);
-        else run_block<kKernel, false, false, false, Idx, 0, true>(job, begin, end);
-      } else if constexpr (kStaged) {
-        if (four) run_staged<kKernel, Idx, 4>(job, begin, end);
-        else run_staged<kKernel, Idx, 0>(job, begin, end);
-      }
-      stream_fence();
-      return;
+    if (job.stream_outputs && sel == 0) {
+      if (job.influences_per_vertex == 4)
+        return run_block<kKernel, false, false, false, Idx, 4, true>(job, begin, end);
+      return run_block<kKernel, false, false, false, Idx, 0, true>(job, begin, end);
     }
   }
   // Four influences (the game-engine and Blender-export norm), positions

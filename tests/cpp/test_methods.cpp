@@ -579,10 +579,9 @@ TEST(Methods, BoneSlotWidthDoesNotChangeBits) {
 // output is 16-byte aligned: the same bits as the plain stores an output one
 // float off alignment gets, for every method, on every instruction set and
 // thread count (a size with 8-vertex steps, 4-vertex steps and a
-// remainder). With normals, COR and BLEND stream both (the normals staged
-// in L1 a chunk at a time, see run_staged) and LBS and DQS nothing; aligned
-// positions with misaligned normals stream nothing, and still get the same
-// bits.
+// remainder). With normals nothing streams (two streams of streaming stores
+// ran at half speed, see BoundSkin::kStreamMinVertices), and an aligned and a
+// misaligned output still get the same bits.
 TEST(Methods, StreamingStoresGiveTheSameBitsAsPlainStores) {
   const Scene s = make_scene(BoundSkin::kStreamMinVertices + 13, false);
   BoundSkin skin = bind_scene(s);
@@ -608,24 +607,16 @@ TEST(Methods, StreamingStoresGiveTheSameBitsAsPlainStores) {
           d.out_positions = p_al.data();
           d.out_normals = normals ? n_al.data() : nullptr;
           skin.deform(d);
-          ASSERT_EQ(skin.last_frame_streamed(),
-                    !normals || m == Method::kCOR || m == Method::kBlend);
+          ASSERT_EQ(skin.last_frame_streamed(), !normals);
           d.out_positions = p_off.data() + 1;
           d.out_normals = normals ? n_off.data() + 1 : nullptr;
           skin.deform(d);
           ASSERT_FALSE(skin.last_frame_streamed());
           ASSERT_TRUE(std::equal(p_al.begin(), p_al.begin() + n3, p_off.begin() + 1))
               << isa_name(isa) << " method " << int(m) << " threads " << threads;
-          if (normals) {
+          if (normals)
             ASSERT_TRUE(std::equal(n_al.begin(), n_al.begin() + n3, n_off.begin() + 1))
                 << isa_name(isa) << " method " << int(m) << " threads " << threads;
-            // Aligned positions, misaligned normals: nothing streams.
-            d.out_positions = p_off.data();
-            skin.deform(d);
-            ASSERT_FALSE(skin.last_frame_streamed());
-            ASSERT_TRUE(std::equal(p_al.begin(), p_al.begin() + n3, p_off.begin()))
-                << isa_name(isa) << " method " << int(m) << " threads " << threads;
-          }
           ++compared;
         }
       }

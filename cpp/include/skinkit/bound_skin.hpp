@@ -91,12 +91,11 @@ class BoundSkin {
   bool last_frame_scaled() const { return last_scaled_; }
 
   // From this many vertices, deform() writes the positions (LBS, and DQS,
-  // COR and BLEND without bone scale), and COR's and BLEND's normals if
-  // asked for, with streaming stores where they are 16-byte aligned and no
-  // tangents are asked for: past the caches' size the output cannot stay
-  // cached until it is read, and writing a line without reading it first
-  // saves 12 of the 56 bytes an LBS vertex moves, 24 of the 92 with normals
-  // (docs/performance.md). The same bits either way.
+  // COR and BLEND without bone scale) with streaming stores where they are
+  // 16-byte aligned and no normals or tangents are asked for: past the
+  // caches' size the output cannot stay cached until it is read, and
+  // writing a line without reading it first saves 12 of the 56 bytes an LBS
+  // vertex moves (docs/performance.md). The same bits either way.
   static constexpr int32_t kStreamMinVertices = 1 << 18;
   // Whether the last deform() wrote with streaming stores.
   bool last_frame_streamed() const { return last_streamed_; }

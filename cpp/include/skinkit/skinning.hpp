@@ -99,9 +99,6 @@ struct SkinningJob {
   bool output_offsets = false;        // write deformed - rest instead of deformed
   // Write the outputs with streaming stores (they bypass the caches): for
   // outputs much larger than the caches, every output 16-byte aligned.
-  // Only the kernels with 8-vertex steps (LBS, and DQS, COR, BLEND rigid)
-  // stream: positions-only frames, and COR's and BLEND's frames with
-  // normals (the normals a chunk at a time, staged in L1). See BoundSkin.
   bool stream_outputs = false;
   float* out_positions = nullptr;     // #V by 3
   float* out_normals = nullptr;       // #V by 3 or null (needs rest_normals)
