@@ -20,6 +20,9 @@
            influence limit) and SkinKit (defaults, and --influences), with the time of each
            whole operator (Ctrl+P > With Automatic Weights; skinkit.auto_weights: read,
            solve, write groups).
+--tail     with --characters: after each character, where SkinKit (K = 4) deviates more
+           than bone heat: the (region, pose) pairs with more elements above the p99, and
+           each region's part in the difference of the means.
 The functions are also used by tests/blender/test_auto_weights.py.
 """
 
@@ -313,8 +316,33 @@ def rom_deviation(rest, diag, artist, weights, poses):
                      for _, _, m in poses])
 
 
-def character_case(path, levels=0, influences=(4, 8)):
-    """Rows (method, mean, p99, worst region, its mean, seconds) on one character."""
+def tail_report(dev_ours, dev_heat, dominant, bones, poses, top=8):
+    """Where one method's deviation is above the other's (debugging the last gaps):
+    the (region, pose) pairs with the most more elements above each method's own p99,
+    and each region's part in the difference of the means. Lines of text."""
+    p_ours, p_heat = np.percentile(dev_ours, 99), np.percentile(dev_heat, 99)
+    pairs, regions = [], []
+    for b in np.unique(dominant):
+        m = dominant == b
+        regions.append(((dev_ours[:, m].mean() - dev_heat[:, m].mean()) * m.sum() / len(dominant),
+                        bones[b], int(m.sum())))
+        for p, (bone, axis, _) in enumerate(poses):
+            a, h = int((dev_ours[p, m] > p_ours).sum()), int((dev_heat[p, m] > p_heat).sum())
+            if a != h:
+                pairs.append((a - h, bones[b], "%s:%s" % (bone, axis), a, h))
+    pairs.sort(key=lambda r: -abs(r[0]))
+    regions.sort(key=lambda r: -abs(r[0]))
+    lines = ["  tail: p99 %.5f against %.5f; elements above it, by region and pose:" % (p_ours, p_heat)]
+    lines += ["    %+5d region %s, pose %s (%d against %d)" % r for r in pairs[:top]]
+    lines.append("  mean: %+.3e in all; by region:" % (dev_ours.mean() - dev_heat.mean()))
+    lines += ["    %+.3e region %s (%d vertices)" % r for r in regions[:top]]
+    return lines
+
+
+def character_case(path, levels=0, influences=(4, 8), tail=False):
+    """Rows (method, mean, p99, worst region, its mean, seconds) on one character;
+    with tail, info["tail"] holds tail_report's lines for SkinKit at the first
+    influence limit against bone heat as it writes."""
     obj, rig = load_character(path, levels)
     bones = [b.name for b in rig.data.bones if b.use_deform]
     to_arm = np.linalg.inv(np.array(rig.matrix_world)) @ np.array(obj.matrix_world)
@@ -328,9 +356,12 @@ def character_case(path, levels=0, influences=(4, 8)):
     info = dict(name=os.path.basename(path), levels=levels, vertices=len(rest), bones=len(bones),
                 poses=len(poses))
     results = []
+    devs = {}
 
     def add(method, weights, seconds):
         dev = rom_deviation(rest, diag, artist, weights, poses)
+        if tail:
+            devs[method] = dev
         per_vertex = dev.mean(0)
         region = [(per_vertex[dominant == b].mean(), b) for b in np.unique(dominant)]
         worst = max(region)
@@ -352,16 +383,19 @@ def character_case(path, levels=0, influences=(4, 8)):
         assert result == {'FINISHED'}, result
         add("SkinKit, %d" % k, dense_weights_fast(ours, bones), t_ours)
         bpy.data.objects.remove(ours)
+    if tail:
+        info["tail"] = tail_report(devs["SkinKit, %d" % influences[0]], devs["bone heat"], dominant,
+                                   bones, poses)
     return info, results
 
 
-def characters(specs):
+def characters(specs, tail=False):
     out = []
     for spec in specs or CHARACTERS:
         path, _, levels = spec.partition(":")
         if not os.path.isabs(path) and not os.path.exists(path):
             path = os.path.join(SOURCES, path)
-        out.append(character_case(path, int(levels or 0)))
+        out.append(character_case(path, int(levels or 0), tail=tail))
     return out
 
 
@@ -372,6 +406,8 @@ def main():
     p.add_argument("--quality", action="store_true")
     p.add_argument("--speed", type=int, nargs="*")
     p.add_argument("--characters", nargs="*")
+    p.add_argument("--tail", action="store_true",
+                   help="with --characters: where SkinKit (K = 4) is above bone heat, by region and pose")
     args = p.parse_args(argv)
     print("Blender %s" % bpy.app.version_string)
     if args.corpus:
@@ -399,13 +435,15 @@ def main():
               " speed vs bone heat |")
         print("|---|---|---|---|---|---|---|---|---|")
         for spec in args.characters or CHARACTERS:
-            info, rows = characters([spec])[0]
+            info, rows = characters([spec], tail=args.tail)[0]
             label = info["name"] + (" subdivided x%d" % info["levels"] if info["levels"] else "")
             t_heat = rows[0][5]
             for method, mean, p99, region, region_mean, seconds in rows:
                 print("| %s | %d | %d | %s | %.6f | %.5f | %s (%.5f) | %.2f | %.1fx |" % (
                     label, info["vertices"], info["bones"], method, mean, p99, region,
                     region_mean, seconds, t_heat / seconds))
+            for line in info.get("tail", ()):
+                print(line)
             sys.stdout.flush()
 
 
