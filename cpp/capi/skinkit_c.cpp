@@ -198,7 +198,8 @@ int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int32_t num_bone
 
 int32_t skinkit_auto_weights(int32_t num_vertices, const float* positions, int32_t num_triangles,
                              const int32_t* triangles, int32_t num_bones, const float* bone_heads,
-                             const float* bone_tails, int32_t max_influences, int32_t smoothing,
+                             const float* bone_tails, const int32_t* bone_parents,
+                             int32_t max_influences, int32_t smoothing,
                              uint32_t flags, int32_t* out_bones, float* out_weights,
                              int32_t* out_report) {
   return guarded([&] {
@@ -212,6 +213,7 @@ int32_t skinkit_auto_weights(int32_t num_vertices, const float* positions, int32
     d.num_bones = num_bones;
     d.bone_heads = bone_heads;
     d.bone_tails = bone_tails;
+    d.bone_parents = bone_parents;
     d.max_influences = max_influences;
     d.smoothing = smoothing;
     d.visibility = (flags & SKINKIT_AUTO_WEIGHTS_NO_VISIBILITY) == 0;

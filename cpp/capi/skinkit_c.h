@@ -30,7 +30,7 @@ extern "C" {
 
 /* Bumped whenever a signature below changes; the Python gateway refuses a
  * library whose version it does not know. */
-#define SKINKIT_ABI_VERSION 3
+#define SKINKIT_ABI_VERSION 4
 
 enum skinkit_status {
   SKINKIT_OK = 0,
@@ -156,7 +156,10 @@ SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int3
 
 /* Automatic weights by robust heat diffusion (see cpp/include/skinkit/auto_weights.hpp).
  * positions: #V by 3 float, triangles: #T by 3 int32, bone_heads / bone_tails:
- * #B by 3 float, all in one space (the mesh's object space). flags: bit 0 =
+ * #B by 3 float, all in one space (the mesh's object space). bone_parents:
+ * NULL or #B int32, each bone's parent among them or -1: a weight pruned by
+ * max_influences then goes to the kept bone nearest its bone in the
+ * hierarchy, instead of the kept weights being scaled up. flags: bit 0 =
  * ignore visibility. out_bones / out_weights: #V by max_influences, heaviest
  * first, weights summing to one. out_report: NULL or 7 int32: welded vertices,
  * dropped triangles, components, hidden components, copied vertices, unseen
@@ -168,7 +171,8 @@ SKINKIT_API int32_t skinkit_skin_deform(skinkit_skin* skin, int32_t method, int3
 SKINKIT_API int32_t skinkit_auto_weights(int32_t num_vertices, const float* positions,
                                          int32_t num_triangles, const int32_t* triangles,
                                          int32_t num_bones, const float* bone_heads,
-                                         const float* bone_tails, int32_t max_influences,
+                                         const float* bone_tails, const int32_t* bone_parents,
+                                         int32_t max_influences,
                                          int32_t smoothing, uint32_t flags, int32_t* out_bones,
                                          float* out_weights, int32_t* out_report);
 

@@ -494,7 +494,61 @@ void validate(const AutoWeightsDesc& d, const int32_t* out_bones, const float* o
       throw InvalidArgument("bone_tails: bone " + std::to_string(b) +
                             " has zero length (head == tail)");
   }
+  if (d.bone_parents) {
+    for (int32_t b = 0; b < d.num_bones; ++b) {
+      const int32_t parent = d.bone_parents[b];
+      if (parent < -1 || parent >= d.num_bones)
+        throw InvalidArgument("bone_parents: bone " + std::to_string(b) + " has parent " +
+                              std::to_string(parent) + ", not -1 or one of the " +
+                              std::to_string(d.num_bones) + " bones");
+    }
+    // A chain longer than the bone count has come round: a cycle.
+    for (int32_t b = 0; b < d.num_bones; ++b) {
+      int32_t x = b;
+      for (int32_t steps = 0; x >= 0; ++steps, x = d.bone_parents[x])
+        if (steps > d.num_bones)
+          throw InvalidArgument("bone_parents: bone " + std::to_string(b) +
+                                " is its own ancestor (a cycle)");
+    }
+  }
 }
+
+// The bones' hierarchy, for pruning: a weight dropped from a vertex goes to
+// the kept bone that moves most like the dropped one there. Turning a joint
+// (a bone about its head) moves one of two bones and not the other exactly
+// when the bone is an ancestor (or itself) of one and not of the other; the
+// vertex then moves apart by about its distance to that head. So the cost of
+// moving weight from bone a to bone b at vertex p is the sum of p's distances
+// to the heads of the bones on the path between them, the common ancestor
+// and those above it excluded.
+struct Hierarchy {
+  std::vector<int32_t> parent, depth;
+
+  Hierarchy() = default;
+  explicit Hierarchy(const AutoWeightsDesc& d) : parent(d.bone_parents, d.bone_parents + d.num_bones),
+                                                 depth(d.num_bones, 0) {
+    for (int32_t b = 0; b < d.num_bones; ++b)
+      for (int32_t x = parent[b]; x >= 0; x = parent[x]) ++depth[b];
+  }
+
+  // dist(x): the vertex's distance to bone x's head.
+  template <class Dist>
+  double cost(int32_t a, int32_t b, Dist&& dist) const {
+    double sum = 0;
+    while (a != b) {
+      // Up from the deeper one (either, at equal depth; in different trees
+      // both reach -1 after their roots).
+      if (a >= 0 && (b < 0 || depth[a] >= depth[b])) {
+        sum += dist(a);
+        a = parent[a];
+      } else {
+        sum += dist(b);
+        b = parent[b];
+      }
+    }
+    return sum;
+  }
+};
 
 // Phase times on stderr when SKINKIT_AUTO_WEIGHTS_TIMES is set (profiling).
 struct PhaseTimer {
@@ -1046,8 +1100,16 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   // --- top K, normalized; back to the original vertices ---------------------------
   std::vector<int32_t> kb(static_cast<size_t>(n) * k);
   std::vector<float> kw(static_cast<size_t>(n) * k);
+  const bool tree = d.bone_parents != nullptr && k < nb;
+  Hierarchy hierarchy;
+  if (tree) hierarchy = Hierarchy(d);
+  const auto heavier = [](const std::pair<float, int32_t>& a, const std::pair<float, int32_t>& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  };
   parallel_for(n, 4096, d.threads, [&](int64_t begin, int64_t end) {
     std::vector<std::pair<float, int32_t>> order(nb);
+    std::vector<double> head_dist(tree ? nb : 0), moved(tree ? k : 0);
+    std::vector<int64_t> head_stamp(tree ? nb : 0, -1);
     for (int64_t v = begin; v < end; ++v) {
       const float* row = &w[static_cast<size_t>(v) * nb];
       double kept = 0.0;
@@ -1061,10 +1123,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
       }
       if (!(kept > 0))  // only tiny weights (many bones far away): keep them all
         for (int32_t b = 0; b < nb; ++b) order[b] = {row[b], b};
-      std::partial_sort(order.begin(), order.begin() + std::min(k, nb), order.end(),
-                        [](const auto& a, const auto& b) {
-                          return a.first != b.first ? a.first > b.first : a.second < b.second;
-                        });
+      std::partial_sort(order.begin(), order.begin() + std::min(k, nb), order.end(), heavier);
       double total = 0;
       for (int32_t j = 0; j < std::min(k, nb); ++j)
         if (order[j].first > 1e-6f) total += order[j].first;
@@ -1087,6 +1146,37 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
           ow[j] = j == 0 ? 1.0f : 0.0f;
         }
         continue;
+      }
+      if (tree) {
+        // Each pruned weight to the kept bone nearest its bone in motion
+        // (Hierarchy); the total then includes them (the kept weights keep
+        // their share of the vertex, as unpruned).
+        int32_t kept_count = 0;
+        while (kept_count < k && order[kept_count].first > 1e-6f) ++kept_count;
+        for (int32_t j = 0; j < kept_count; ++j) moved[j] = order[j].first;
+        const auto dist = [&](int32_t x) {
+          if (head_stamp[x] != v) {
+            head_stamp[x] = v;
+            head_dist[x] = norm(sub(p[v], heads[x]));
+          }
+          return head_dist[x];
+        };
+        for (int32_t j = kept_count; j < nb; ++j) {
+          if (!(order[j].first > 1e-6f)) continue;
+          int32_t best = 0;
+          double best_cost = 1e300;
+          for (int32_t i = 0; i < kept_count; ++i) {
+            const double c = hierarchy.cost(order[j].second, order[i].second, dist);
+            if (c < best_cost) {  // ties: the heavier kept bone (earlier)
+              best_cost = c;
+              best = i;
+            }
+          }
+          moved[best] += order[j].first;
+          total += order[j].first;
+        }
+        for (int32_t j = 0; j < kept_count; ++j) order[j].first = static_cast<float>(moved[j]);
+        std::sort(order.begin(), order.begin() + kept_count, heavier);  // heaviest first again
       }
       for (int32_t j = 0; j < k; ++j) {
         const bool used = j < nb && order[j].first > 1e-6f;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "skinkit/auto_weights.hpp"
+#include "skinkit/error.hpp"
 
 namespace skinkit {
 namespace {
@@ -89,8 +90,9 @@ struct Result {
 };
 
 Result solve(const Mesh& m, const std::vector<float>& heads, const std::vector<float>& tails,
-             int k = 4) {
+             int k = 4, const std::vector<int32_t>* parents = nullptr) {
   AutoWeightsDesc d;
+  d.bone_parents = parents ? parents->data() : nullptr;
   d.num_vertices = static_cast<int32_t>(m.positions.size() / 3);
   d.positions = m.positions.data();
   d.num_triangles = static_cast<int32_t>(m.triangles.size() / 3);
@@ -228,6 +230,75 @@ TEST(AutoWeightsLaplacian, WeightsDoNotDependOnTheTriangulation) {
     EXPECT_LT(worst, 0.01) << "refined " << refine << "x";
     if (refine == 1) coarse = worst;
     else EXPECT_LT(worst, 0.5 * coarse) << "the triangulations' weights do not converge";
+  }
+}
+
+TEST(AutoWeightsPruning, PrunedWeightGoesToTheKeptBoneNearestInTheHierarchy) {
+  // A tube around a chain of four bones, pruned to two: a vertex's pruned
+  // weight goes to the kept bone whose motion differs least from the pruned
+  // one's there (in a chain: the sum of the vertex's distances to the heads
+  // of the bones between them), so each weight is the unpruned one plus
+  // what it receives. Without the hierarchy the two kept weights are scaled
+  // to one instead, which the test tells apart.
+  // Short bones in a wide tube, so that many vertices get heat from three or
+  // four of them.
+  Mesh m;
+  constexpr float kLength = 0.3f;
+  add_tube(m, 0, 0, 0.5f, 0, 4 * kLength, 24, 12);
+  const int nv = static_cast<int>(m.positions.size() / 3), nb = 4;
+  std::vector<float> heads, tails;
+  for (int b = 0; b < nb; ++b) {
+    heads.insert(heads.end(), {0, 0, kLength * b});
+    tails.insert(tails.end(), {0, 0, kLength * (b + 1)});
+  }
+  const std::vector<int32_t> chain{-1, 0, 1, 2};
+  const auto all = dense(solve(m, heads, tails, 4), nv, nb, 4);
+  const auto tree = dense(solve(m, heads, tails, 2, &chain), nv, nb, 2);
+  const auto scaled = dense(solve(m, heads, tails, 2), nv, nb, 2);
+  int pruned = 0;
+  double tree_vs_scaled = 0;
+  for (int v = 0; v < nv; ++v) {
+    const double* u = &all[v * nb];
+    std::array<int, 4> order{0, 1, 2, 3};
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return u[a] > u[b]; });
+    std::array<double, 4> want{};
+    const int a = order[0], b = order[1];
+    want[a] = u[a];
+    want[b] = u[b];
+    const float* p = &m.positions[3 * v];
+    auto cost = [&](int x, int y) {  // heads strictly above min(x, y), up to max(x, y)
+      double c = 0;
+      for (int j = std::min(x, y) + 1; j <= std::max(x, y); ++j)
+        c += std::hypot(p[0], p[1], p[2] - kLength * j);
+      return c;
+    };
+    for (int j : {order[2], order[3]}) {
+      if (u[j] <= 1e-6) continue;
+      ++pruned;
+      want[cost(j, a) <= cost(j, b) ? a : b] += u[j];
+    }
+    for (int j = 0; j < nb; ++j) {
+      ASSERT_NEAR(tree[v * nb + j], want[j], 1e-5) << "vertex " << v << " bone " << j;
+      tree_vs_scaled = std::max(tree_vs_scaled, std::abs(tree[v * nb + j] - scaled[v * nb + j]));
+    }
+  }
+  EXPECT_GT(pruned, nv / 4);  // many vertices had more than two bones
+  EXPECT_GT(tree_vs_scaled, 0.05);
+}
+
+TEST(AutoWeightsPruning, ParentsOutOfRangeOrInACycleAreRefused) {
+  Mesh m;
+  add_tube(m, 0, 0, 0.25f, 0, 2, 8, 8);
+  const std::vector<float> heads{0, 0, 0, 0, 0, 1, 0, 0, 2}, tails{0, 0, 1, 0, 0, 2, 0, 0, 3};
+  for (const std::vector<int32_t>& bad :
+       {std::vector<int32_t>{-1, 0, 3}, std::vector<int32_t>{-2, 0, 1},
+        std::vector<int32_t>{2, 0, 1}, std::vector<int32_t>{-1, 1, 0}}) {
+    try {
+      solve(m, heads, tails, 2, &bad);
+      ADD_FAILURE() << "parents " << bad[0] << " " << bad[1] << " " << bad[2] << " accepted";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("bone_parents"), std::string::npos) << e.what();
+    }
   }
 }
 

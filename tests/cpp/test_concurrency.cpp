@@ -237,7 +237,7 @@ TEST(Concurrency, AutoWeightsSolveTheBonesInParallelWithTheSameBits) {
     Weights w{std::vector<int32_t>(size_t(nv) * k), std::vector<float>(size_t(nv) * k)};
     int32_t report[7];
     EXPECT_EQ(skinkit_auto_weights(nv, s.tube.positions.data(), nt, triangles.data(), nb,
-                                   heads.data(), tails.data(), k, 1, 0, w.bones.data(),
+                                   heads.data(), tails.data(), nullptr, k, 1, 0, w.bones.data(),
                                    w.weights.data(), report),
               SKINKIT_OK)
         << skinkit_last_error();

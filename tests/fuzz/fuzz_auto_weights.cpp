@@ -3,7 +3,8 @@
 // and repeated triangles, pieces that see no bone, far from the origin or
 // tiny) and random bones, well-formed or broken in one way (counts, NaN and
 // infinity, triangle indices out of range, zero-length bones, null
-// pointers, unknown flags). Properties: OK for a well-formed call and
+// pointers, unknown flags, bone parents out of range or in a cycle); the
+// bones with or without a hierarchy. Properties: OK for a well-formed call and
 // INVALID_ARGUMENT for a broken one; on OK every vertex has max_influences
 // bones in range, heaviest first, weights in [0, 1] summing to one, unused
 // slots of weight 0 on the heaviest bone; the report's counts are in range.
@@ -29,6 +30,8 @@ enum Breakage {
   kNullOutBones,
   kNullOutWeights,
   kUnknownFlags,
+  kParentOutOfRange,
+  kParentCycle,
   kBreakages
 };
 
@@ -65,6 +68,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   int32_t max_influences = in.ConsumeIntegralInRange<int32_t>(1, 6);
   int32_t smoothing = in.ConsumeIntegralInRange<int32_t>(0, 3);
   uint32_t flags = in.ConsumeBool() ? SKINKIT_AUTO_WEIGHTS_NO_VISIBILITY : 0u;
+  // A forest: each bone's parent an earlier bone or none.
+  bool with_parents = in.ConsumeBool();
+  std::vector<int32_t> parents(size_t(nb), -1);
+  for (int32_t b = 0; b < nb; ++b) parents[b] = in.ConsumeIntegralInRange<int32_t>(-1, b - 1);
 
   bool null_positions = false, null_triangles = false, null_heads = false, null_tails = false,
        null_bones = false, null_weights = false;
@@ -140,6 +147,25 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     case kUnknownFlags:
       flags |= 1u << in.ConsumeIntegralInRange(1, 31);
       break;
+    case kParentOutOfRange:
+      with_parents = true;
+      parents[in.ConsumeIntegralInRange<size_t>(0, size_t(nb) - 1)] =
+          in.ConsumeBool() ? fuzz::at_least(in, nb) : fuzz::at_most(in, -2);
+      break;
+    case kParentCycle: {
+      // A bone made the child of itself or of one of its descendants.
+      with_parents = true;
+      const int32_t a = in.ConsumeIntegralInRange<int32_t>(0, nb - 1);
+      std::vector<int32_t> below{a};
+      for (int32_t b = a + 1; b < nb; ++b)
+        for (int32_t x = parents[b]; x >= 0; x = parents[x])
+          if (x == a) {
+            below.push_back(b);
+            break;
+          }
+      parents[a] = below[in.ConsumeIntegralInRange<size_t>(0, below.size() - 1)];
+      break;
+    }
     default:
       expect = Expect::kOk;
   }
@@ -151,7 +177,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (expect == Expect::kOk && extent != 0) expect = Expect::kAny;
 
   const Block<float> positions_b(positions), heads_b(heads), tails_b(tails);
-  const Block<int32_t> triangles_b(triangles);
+  const Block<int32_t> triangles_b(triangles), parents_b(parents);
   const size_t slots = expect != Expect::kInvalid ? size_t(nv) * size_t(max_influences) : 0;
   Block<int32_t> out_bones(slots);
   Block<float> out_weights(slots);
@@ -175,7 +201,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const int32_t rc = fuzz::status(skinkit_auto_weights(
       call_nv, null_positions ? nullptr : positions_b.get(), call_nt,
       null_triangles ? nullptr : triangles_b.get(), call_nb, null_heads ? nullptr : heads_b.get(),
-      null_tails ? nullptr : tails_b.get(), max_influences, smoothing, flags,
+      null_tails ? nullptr : tails_b.get(), with_parents ? parents_b.get() : nullptr,
+      max_influences, smoothing, flags,
       null_bones ? nullptr : out_bones.get(), null_weights ? nullptr : out_weights.get(),
       want_report ? report : nullptr));
   FUZZ_TRACE("  -> %d (%s)\n", rc, skinkit_last_error());

@@ -155,6 +155,13 @@ def test_automatic_weights_refuse_bad_triangles_and_degenerate_input():
     nan_pos[0] = np.nan
     with pytest.raises(ValueError, match="positions"):
         sk.auto_weights(nan_pos, np.array([[0, 1, 2]]), heads, tails)
+    # The bones' hierarchy: one parent a bone, in range and without cycles.
+    tris = np.array([[0, 1, 2]])
+    with pytest.raises(ValueError, match="bone_parents"):
+        sk.auto_weights(pos, tris, heads, tails, bone_parents=[-1, 0, 1])
+    for bad in ([-1, 2], [1, 0], [-2, 0]):
+        with pytest.raises(ValueError, match="bone_parents"):
+            sk.auto_weights(pos, tris, heads, tails, bone_parents=bad)
 
 
 def test_the_boundary_refuses_an_unpacked_array():

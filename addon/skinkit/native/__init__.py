@@ -17,7 +17,7 @@ import sys
 
 import numpy as np
 
-ABI_VERSION = 3
+ABI_VERSION = 4
 
 OK = 0
 ERROR_INVALID_ARGUMENT = 1

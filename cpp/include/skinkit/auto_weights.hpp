@@ -31,7 +31,11 @@
 //    result does not depend on scene scale.
 //
 // Every vertex ends with weights summing to one on at most max_influences
-// bones.
+// bones. With the bones' hierarchy (bone_parents), the weight of each bone
+// pruned from a vertex goes to the kept bone whose motion is nearest its own
+// there: the one with the least sum of the vertex's distances to the heads
+// of the bones between them in the hierarchy (the joints whose turn would
+// move the two apart); without it the kept weights are scaled to sum to one.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +50,9 @@ struct AutoWeightsDesc {
   int32_t num_bones = 0;
   const float* bone_heads = nullptr;  // #B by 3, same space as positions
   const float* bone_tails = nullptr;  // #B by 3
+  // #B or null: each bone's parent among the #B, or -1 (a root; also for a
+  // bone whose parent is not one of them: give the nearest ancestor that is).
+  const int32_t* bone_parents = nullptr;
   int32_t max_influences = 4;         // K >= 1
   int32_t smoothing = 0;              // Laplacian smoothing passes of the weights
   bool visibility = true;             // false: every bone counts as visible
@@ -65,8 +72,8 @@ struct AutoWeightsReport {
 // Writes #V by K bone indices and weights (heaviest first; unused slots have
 // weight 0 and repeat the heaviest bone). Throws InvalidArgument, naming the
 // argument, on null pointers, bad counts, indices out of range, non-finite
-// coordinates, zero-length bones (head == tail) or an empty mesh with bones
-// missing.
+// coordinates, zero-length bones (head == tail), parents out of range or in
+// a cycle, or an empty mesh with bones missing.
 AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& desc, int32_t* out_bones,
                                        float* out_weights);
 

@@ -69,6 +69,20 @@ def bone_segments(obj, arm, only_selected=False):
     return names, h, t
 
 
+def deform_parents(arm, names):
+    """(B,) int32: each named bone's nearest ancestor among names, -1 if none
+    (the hierarchy the pruning to max_influences follows)."""
+    index = {n: i for i, n in enumerate(names)}
+    parents = np.full(len(names), -1, dtype=np.int32)
+    for i, name in enumerate(names):
+        up = arm.data.bones[name].parent
+        while up is not None and up.name not in index:
+            up = up.parent
+        if up is not None:
+            parents[i] = index[up.name]
+    return parents
+
+
 def _mirror(dense, positions, names):
     """X-mirror: each vertex averages its weights with its mirror vertex's
     (bones swapped left/right). Vertices without a mirror keep theirs."""
@@ -211,7 +225,8 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
     try:
         k = max(1, min(int(max_influences), len(names)))
         indices, weights, report = core.auto_weights(positions, tris, heads, tails,
-                                                     max_influences=k, smoothing=smoothing)
+                                                     max_influences=k, smoothing=smoothing,
+                                                     bone_parents=deform_parents(arm, names))
     except ValueError as e:
         raise UserError("Automatic weights for '%s' failed: %s" % (obj.name, e)) from None
     finally:
