@@ -502,13 +502,21 @@ void validate(const AutoWeightsDesc& d, const int32_t* out_bones, const float* o
                               std::to_string(parent) + ", not -1 or one of the " +
                               std::to_string(d.num_bones) + " bones");
     }
-    // A chain longer than the bone count has come round: a cycle.
+    // Each bone's chain walked up to a root or to a bone already seen to
+    // reach one (so every bone is walked once): meeting the chain being
+    // walked is a cycle.
+    std::vector<int32_t> seen(d.num_bones, -1);  // the walk that reached it
+    std::vector<char> done(d.num_bones, 0);
     for (int32_t b = 0; b < d.num_bones; ++b) {
       int32_t x = b;
-      for (int32_t steps = 0; x >= 0; ++steps, x = d.bone_parents[x])
-        if (steps > d.num_bones)
-          throw InvalidArgument("bone_parents: bone " + std::to_string(b) +
+      while (x >= 0 && !done[x]) {
+        if (seen[x] == b)
+          throw InvalidArgument("bone_parents: bone " + std::to_string(x) +
                                 " is its own ancestor (a cycle)");
+        seen[x] = b;
+        x = d.bone_parents[x];
+      }
+      for (x = b; x >= 0 && !done[x]; x = d.bone_parents[x]) done[x] = 1;
     }
   }
 }
@@ -525,10 +533,21 @@ struct Hierarchy {
   std::vector<int32_t> parent, depth;
 
   Hierarchy() = default;
-  explicit Hierarchy(const AutoWeightsDesc& d) : parent(d.bone_parents, d.bone_parents + d.num_bones),
-                                                 depth(d.num_bones, 0) {
-    for (int32_t b = 0; b < d.num_bones; ++b)
-      for (int32_t x = parent[b]; x >= 0; x = parent[x]) ++depth[b];
+  // d.bone_parents validated (no cycles).
+  explicit Hierarchy(const AutoWeightsDesc& d)
+      : parent(d.bone_parents, d.bone_parents + d.num_bones), depth(d.num_bones, -1) {
+    std::vector<int32_t> chain;
+    for (int32_t b = 0; b < d.num_bones; ++b) {
+      // Up to a root or a bone whose depth is known, then down again.
+      chain.clear();
+      int32_t x = b;
+      while (x >= 0 && depth[x] < 0) {
+        chain.push_back(x);
+        x = parent[x];
+      }
+      int32_t known = x >= 0 ? depth[x] : -1;
+      for (auto it = chain.rbegin(); it != chain.rend(); ++it) depth[*it] = ++known;
+    }
   }
 
   // dist(x): the vertex's distance to bone x's head.

@@ -47,6 +47,6 @@ def auto_weights(positions, triangles, bone_heads, bone_tails, max_influences=4,
     flags = 0 if visibility else 1
     native.check(native.lib().skinkit_auto_weights(
         v, native.f32(p), t.shape[0], native.i32(t), heads.shape[0], native.f32(heads),
-        native.f32(tails), native.i32(parents), k, int(smoothing), flags, native.i32(indices), native.f32(weights),
-        native.i32(report)))
+        native.f32(tails), native.i32(parents), k, int(smoothing), flags, native.i32(indices),
+        native.f32(weights), native.i32(report)))
     return indices, weights, dict(zip(REPORT_FIELDS, (int(x) for x in report)))
