@@ -176,8 +176,20 @@ BoundSkin::BoundSkin(const BindDesc& desc) {
   dq_palette_.resize(num_bones_ + 1);
   scale_palette_.resize(num_bones_ + 1);
   cor_palette_.resize(num_bones_ + 1);
-  if (num_bones_ + 1 <= kMaxSignTableSlots)
-    sign_table_.resize(static_cast<size_t>(num_bones_ + 1) * (num_bones_ + 1));
+  // The DQ sign rule as a per-frame table for small palettes (a lookup per
+  // influence instead of a dot product), only where the mesh has at least as
+  // many influences as the table has entries: below that the table costs
+  // more than the dot products it saves (64 vertices, 64 bones: 36 -> 16 us
+  // a DQS frame). The entries signed per pivot as well where there are at
+  // least as many vertices as entries. Decided here, once: deform() uses
+  // what is allocated.
+  const int64_t palette = num_bones_ + 1, entries = palette * palette;
+  if (palette <= kMaxSignTableSlots &&
+      entries <= static_cast<int64_t>(num_vertices_) * influences_.per_vertex) {
+    sign_table_.resize(static_cast<size_t>(entries));
+    if (palette <= kMaxSignedPaletteSlots && entries <= num_vertices_)
+      signed_dq_.resize(static_cast<size_t>(entries));
+  }
 }
 
 void BoundSkin::set_blend_factors(const float* factors) {
@@ -266,22 +278,12 @@ void BoundSkin::deform(const DeformDesc& desc) {
   dq_palette_[id] = DualQuatf{{1, 0, 0, 0}, {0, 0, 0, 0}};
   scale_palette_[id] = to_affine(fold ? glm::dmat4(1.0) : pre);
   cor_palette_[id] = scale_palette_[id];
-  // The sign rule as a table for small palettes (a lookup per influence
-  // instead of a dot product); the same decisions as the loop's own test.
-  // Only where the mesh has at least as many influences as the table has
-  // entries: below that the table costs more than the dot products it saves
-  // (64 vertices, 64 bones: 36 -> 16 us a DQS frame).
+  // The sign table (sized at bind time where it pays); the same decisions
+  // as the loop's own test. The signed entries: multiplying by +-1 is exact,
+  // so the kernels' products are the same.
   const int32_t slots = num_bones_ + 1;
-  const bool use_table =
-      needs_dq && slots <= kMaxSignTableSlots &&
-      static_cast<int64_t>(slots) * slots <=
-          static_cast<int64_t>(num_vertices_) * influences_.per_vertex;
-  const bool signed_palette = use_table && slots <= kMaxSignedPaletteSlots &&
-                              static_cast<int64_t>(slots) * slots <= num_vertices_;
-  // The signed entries: multiplying by +-1 is exact, so the kernels'
-  // products are the same. Not for meshes with fewer vertices than the table
-  // has entries (it would cost more than it saves).
-  if (signed_palette) signed_dq_.resize(static_cast<size_t>(slots) * slots);
+  const bool use_table = needs_dq && !sign_table_.empty();
+  const bool signed_palette = needs_dq && !signed_dq_.empty();
   if (use_table) {
     for (int32_t a = 0; a < slots; ++a) {
       const float* qa = dq_palette_[a].real;

@@ -515,6 +515,18 @@ SK_INLINE Soa3 cross8(const Soa3& a, const Soa3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 
+// The linear map with columns c0, c1, c2 applied to t, one vertex per lane.
+SK_INLINE Soa3 linear8(const Soa3& c0, const Soa3& c1, const Soa3& c2, const Soa3& t) {
+  return {c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
+          c0.z * t.x + c1.z * t.y + c2.z * t.z};
+}
+
+// Its cofactor matrix (columns c1 x c2, c2 x c0, c0 x c1) applied to n: the
+// normal's direction under the map, unnormalized.
+SK_INLINE Soa3 cofactor8(const Soa3& c0, const Soa3& c1, const Soa3& c2, const Soa3& n) {
+  return linear8(cross8(c1, c2), cross8(c2, c0), cross8(c0, c1), n);
+}
+
 SK_INLINE Soa3 sub(const Soa3& a, const Soa3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 SK_INLINE Soa3 add(const Soa3& a, const Soa3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 
@@ -765,20 +777,12 @@ int64_t run_rigid8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
       v8 m[9];
       for (int j = 0; j < 9; ++j) m[j] = lin[j] + (r[j] - lin[j]) * f;
       const Soa3 c0{m[0], m[1], m[2]}, c1{m[3], m[4], m[5]}, c2{m[6], m[7], m[8]};
-      if (kNormals) {
-        // cof(M) n: columns c1 x c2, c2 x c0, c0 x c1.
-        const Soa3 n = load_soa(job.rest_normals + i3);
-        const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
+      if (kNormals)
         store_soa(job.out_normals + i3,
-                  unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
-                         k0.z * n.x + k1.z * n.y + k2.z * n.z}));
-      }
-      if (kTangents) {
-        const Soa3 t = load_soa(job.rest_tangents + i3);
+                  unit8(cofactor8(c0, c1, c2, load_soa(job.rest_normals + i3))));
+      if (kTangents)
         store_soa(job.out_tangents + i3,
-                  unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
-                         c0.z * t.x + c1.z * t.y + c2.z * t.z}));
-      }
+                  unit8(linear8(c0, c1, c2, load_soa(job.rest_tangents + i3))));
     } else {
       if (kNormals)
         // Unit rest normals, rotated (as run_range's).
@@ -823,19 +827,10 @@ int64_t run_lbs8(const SkinningJob& shared_job, int64_t begin, int64_t end) {
              c0.z * p.x + c1.z * p.y + c2.z * p.z + c3.z};
     if (kOffsets) out = sub(out, p);
     store_soa(job.out_positions + i3, out);
-    if (kNormals) {
-      const Soa3 n = load_soa(job.rest_normals + i3);
-      const Soa3 k0 = cross8(c1, c2), k1 = cross8(c2, c0), k2 = cross8(c0, c1);
-      store_soa(job.out_normals + i3,
-                unit8({k0.x * n.x + k1.x * n.y + k2.x * n.z, k0.y * n.x + k1.y * n.y + k2.y * n.z,
-                       k0.z * n.x + k1.z * n.y + k2.z * n.z}));
-    }
-    if (kTangents) {
-      const Soa3 t = load_soa(job.rest_tangents + i3);
-      store_soa(job.out_tangents + i3,
-                unit8({c0.x * t.x + c1.x * t.y + c2.x * t.z, c0.y * t.x + c1.y * t.y + c2.y * t.z,
-                       c0.z * t.x + c1.z * t.y + c2.z * t.z}));
-    }
+    if (kNormals)
+      store_soa(job.out_normals + i3, unit8(cofactor8(c0, c1, c2, load_soa(job.rest_normals + i3))));
+    if (kTangents)
+      store_soa(job.out_tangents + i3, unit8(linear8(c0, c1, c2, load_soa(job.rest_tangents + i3))));
   }
   return v;
 }
