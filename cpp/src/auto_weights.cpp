@@ -45,6 +45,59 @@ Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
   return add(a, scale(ab, t));
 }
 
+// Every bone's segment in SoA form, for the squared distances of one point to
+// all of them in one vectorized pass (a reciprocal instead of a division, so
+// within `slack` of closest_on_segment's, not bitwise equal). Used only to
+// skip the bones that cannot be nearest before the exact evaluation: what
+// the exact one would choose among all bones it chooses among the rest.
+struct Segments {
+  typedef double v2d __attribute__((vector_size(16)));
+  int32_t count = 0;
+  std::vector<v2d> ax, ay, az, ux, uy, uz, inv;  // two bones a vector; the pad a far point
+  double slack = 0.0;                            // bound on |approximate - exact| distance
+
+  Segments(const std::vector<Vec3>& heads, const std::vector<Vec3>& tails, double extent) {
+    count = static_cast<int32_t>(heads.size());
+    const size_t pairs = (heads.size() + 1) / 2;
+    for (auto* c : {&ax, &ay, &az, &ux, &uy, &uz, &inv}) c->assign(pairs, v2d{0, 0});
+    double r = extent;
+    for (size_t b = 0; b < 2 * pairs; ++b) {
+      const bool real = b < heads.size();
+      // The pad: a point at the far end of the double range's comfortable
+      // part, never a candidate.
+      const Vec3 a = real ? heads[b] : Vec3{1e150, 1e150, 1e150};
+      const Vec3 u = real ? sub(tails[b], heads[b]) : Vec3{0, 0, 0};
+      const double len2 = dot(u, u);
+      ax[b / 2][b % 2] = a[0];
+      ay[b / 2][b % 2] = a[1];
+      az[b / 2][b % 2] = a[2];
+      ux[b / 2][b % 2] = u[0];
+      uy[b / 2][b % 2] = u[1];
+      uz[b / 2][b % 2] = u[2];
+      inv[b / 2][b % 2] = len2 > 0 ? 1.0 / len2 : 0.0;
+      if (real)
+        for (int c = 0; c < 3; ++c) r = std::max({r, std::abs(a[c]), std::abs(tails[b][c])});
+    }
+    // Rounding differs by a few ulps of the coordinates' size: 1e4 times that.
+    slack = 1e-12 * r;
+  }
+
+  // d2[b] for every bone (and the pad's, huge).
+  void distances2(const Vec3& p, double* d2) const {
+    const v2d zero{0, 0}, one{1, 1};
+    const v2d px{p[0], p[0]}, py{p[1], p[1]}, pz{p[2], p[2]};
+    for (size_t i = 0; i < ax.size(); ++i) {
+      const v2d dx = px - ax[i], dy = py - ay[i], dz = pz - az[i];
+      v2d t = (dx * ux[i] + dy * uy[i] + dz * uz[i]) * inv[i];
+      t = t > zero ? t : zero;
+      t = t < one ? t : one;
+      const v2d ex = dx - ux[i] * t, ey = dy - uy[i] * t, ez = dz - uz[i] * t;
+      const v2d r = ex * ex + ey * ey + ez * ez;
+      __builtin_memcpy(d2 + 2 * i, &r, sizeof r);
+    }
+  }
+};
+
 // Hash grid over points, for welding and nearest-point queries. Cells are
 // counted from `origin`, the corner of the mesh's bounding box: from the
 // coordinates' own origin, a small mesh far from it (or a single point,
@@ -759,6 +812,9 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     heads[b] = {d.bone_heads[3 * b], d.bone_heads[3 * b + 1], d.bone_heads[3 * b + 2]};
     tails[b] = {d.bone_tails[3 * b], d.bone_tails[3 * b + 1], d.bone_tails[3 * b + 2]};
   }
+  const Segments segments(heads, tails, std::max({std::abs(lo[0]), std::abs(lo[1]), std::abs(lo[2]),
+                                                 std::abs(hi[0]), std::abs(hi[1]), std::abs(hi[2]),
+                                                 diag}));
   Bvh bvh;
   if (d.visibility) bvh.build(p, tris);
   mark("bvh");
@@ -770,9 +826,17 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   {
     std::vector<Vec3> to_bone(n);
     parallel_for(n, 1024, d.threads, [&](int64_t begin, int64_t end) {
+      std::vector<double> d2(2 * segments.ax.size());
       for (int64_t v = begin; v < end; ++v) {
+        // Only the bones within 2 slack of the nearest approximate distance
+        // can be the exact nearest (the lowest-numbered of equals, as a scan
+        // of all bones takes).
+        segments.distances2(p[v], d2.data());
+        const double near = std::sqrt(*std::min_element(d2.begin(), d2.begin() + nb));
+        const double reach = (near + 2 * segments.slack) * (1 + 1e-12);
         double best = 1e300;
         for (int32_t b = 0; b < nb; ++b) {
+          if (d2[b] > reach * reach) continue;
           const Vec3 q = sub(closest_on_segment(p[v], heads[b], tails[b]), p[v]);
           const double dq = dot(q, q);
           if (dq < best) {
@@ -833,12 +897,28 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   auto find_heat = [&](bool use_visibility) {
     // Blocks claimed as threads finish (the analysis thread may hold a core).
     parallel_for_blocks(n, 1024, 1024, d.threads, [&](int64_t begin, int64_t end) {
-      std::vector<double> dist(nb);
+      std::vector<double> dist(nb), d2(2 * segments.ax.size());
       std::vector<Vec3> closest(nb);
+      std::vector<int32_t> candidates(nb);
       for (int64_t i = begin; i < end; ++i) {
         const int64_t v = ray_order[i];
+        // The source distance is at least the distance / 1.0005 (the normal
+        // facing the bone): a bone farther than 1.0005 times the source
+        // distance of the nearest one (with margins for rounding) is neither
+        // the nearest source nor within the ties' 1e-4 of it. The exact
+        // distances only for the others, in bone order as before.
+        segments.distances2(p[v], d2.data());
+        const int32_t first =
+            static_cast<int32_t>(std::min_element(d2.begin(), d2.begin() + nb) - d2.begin());
+        Vec3 unused;
+        const double bound = source_distance(v, first, &unused);
+        const double reach =
+            1.01 * 1.0005 * (bound * (1 + 1e-4) + 1e-12 * diag) + segments.slack;
+        int32_t count = 0;
+        for (int32_t b = 0; b < nb; ++b) candidates[count] = b, count += d2[b] <= reach * reach;
         double mindist = 1e300;
-        for (int32_t b = 0; b < nb; ++b) {
+        for (int32_t c = 0; c < count; ++c) {
+          const int32_t b = candidates[c];
           dist[b] = source_distance(v, b, &closest[b]);
           mindist = std::min(mindist, dist[b]);
         }
@@ -846,7 +926,8 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
         nearest[v] = -1;
         tie_count[v] = 0;
         const double limit = mindist * (1 + 1e-4) + 1e-12 * diag;
-        for (int32_t b = 0; b < nb && tie_count[v] < kTies; ++b) {
+        for (int32_t c = 0; c < count && tie_count[v] < kTies; ++c) {
+          const int32_t b = candidates[c];
           if (dist[b] > limit) continue;
           if (use_visibility) {
             // Hidden by a surface the segment enters, or leaves where the
