@@ -185,6 +185,10 @@ def test_options_locked_groups_selected_bones_and_mirror():
     assert bpy.ops.skinkit.auto_weights(mirror_x=True) == {'FINISHED'}
     names = [b.name for b in rig.data.bones if b.use_deform]
     w = aw.dense_weights(obj, names)
+    # Every vertex still sums to one, those on fewer bones than the limit
+    # (their unused slots repeat the heaviest bone at weight 0) included.
+    assert ((w > 0).sum(1) < 4).sum() > 100
+    np.testing.assert_allclose(w.sum(1), 1.0, atol=1e-6)
     co = np.array([v.co for v in obj.data.vertices])
     diag = harness.bbox_diagonal(co)
     key = {tuple(k): i for i, k in enumerate(np.round(co / (1e-4 * diag)).astype(np.int64))}

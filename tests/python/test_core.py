@@ -197,3 +197,61 @@ def test_rest_positions_may_not_alias_the_output():
         buf = pos.astype(np.float32)
         with pytest.raises(ValueError, match="rest_positions"):
             skin.deform("LBS", np.stack([np.eye(4)] * 2), out=buf, rest_positions=buf)
+
+
+def branching_tube():
+    """A tube along z around a chain of eight short bones, with two side
+    bones off the fourth: heat reaches more than four bones at most vertices."""
+    z = np.linspace(0.0, 2.0, 41)
+    a = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+    zz, aa = np.meshgrid(z, a, indexing="ij")
+    pos = np.stack([0.3 * np.cos(aa) + 0.01 * zz * zz, 0.3 * np.sin(aa), zz], -1).reshape(-1, 3)
+    tris = []
+    for i in range(len(z) - 1):
+        for j in range(len(a)):
+            p0, p1 = i * len(a) + j, i * len(a) + (j + 1) % len(a)
+            tris += [[p0, p1, p1 + len(a)], [p0, p1 + len(a), p0 + len(a)]]
+    heads = [[0.0, 0.0, 0.25 * b] for b in range(8)] + [[0.0, 0.0, 0.8], [0.0, 0.0, 0.8]]
+    tails = [[0.0, 0.0, 0.25 * (b + 1)] for b in range(8)] + [[0.2, 0.0, 0.9], [-0.2, 0.05, 0.9]]
+    parents = [-1, 0, 1, 2, 3, 4, 5, 6, 3, 3]
+    return (pos.astype(np.float32), np.array(tris, np.int32), np.array(heads, np.float32),
+            np.array(tails, np.float32), np.array(parents, np.int32))
+
+
+def test_prune_weights_follows_the_solvers_rule():
+    # The X Mirror's re-pruning (weights edited after the solve) and the
+    # solver's own pruning to four: the same bones and weights, from the
+    # unpruned solve.
+    pos, tris, heads, tails, parents = branching_tube()
+    nb = len(heads)
+    full_i, full_w, _ = sk.auto_weights(pos, tris, heads, tails, max_influences=nb)
+    dense = np.zeros((len(pos), nb))
+    # Summed, not assigned: unused slots repeat the heaviest bone with weight 0.
+    np.add.at(dense, (np.arange(len(pos))[:, None], full_i), full_w)
+    assert ((dense > 1e-6).sum(1) > 4).sum() > 50  # the pruning has work to do
+    native_i, native_w, _ = sk.auto_weights(pos, tris, heads, tails, 4, bone_parents=parents)
+    ours_i, ours_w = sk.prune_weights(dense, 4, pos, heads, parents)
+    assert ours_i.shape == native_i.shape and ours_w.dtype == np.float32
+    used = native_w > 0
+    np.testing.assert_array_equal(np.where(used, ours_i, -1), np.where(used, native_i, -1))
+    np.testing.assert_allclose(ours_w, native_w, atol=2e-6)
+    np.testing.assert_allclose(ours_w.sum(1), 1.0, atol=1e-6)
+    # Without the hierarchy the kept weights are scaled up instead: not the same.
+    plain_i, plain_w = sk.prune_weights(dense, 4)
+    assert np.abs(plain_w - native_w).max() > 0.01
+
+
+def test_prune_weights_moves_a_pruned_weight_along_the_hierarchy():
+    # Bones 0 <- 1 <- 2 and 0 <- 3; one vertex with weights on all four, two kept
+    # (1 and 2). Bone 3's weight goes to 1 (path 3, 1 against 3, 1, 2), then
+    # bone 0's to 1 as well (path 1 against 1, 2).
+    heads = np.array([[0, 0, 0], [0, 0, 1], [0, 0, 2], [1, 0, 0]], np.float64)
+    dense = np.array([[0.1, 0.4, 0.3, 0.2]])
+    idx, w = sk.prune_weights(dense, 2, [[0.2, 0.1, 1.5]], heads, [-1, 0, 1, 0])
+    np.testing.assert_array_equal(idx, [[1, 2]])
+    np.testing.assert_allclose(w, [[0.7, 0.3]], rtol=1e-6)
+    idx, w = sk.prune_weights(dense, 2)
+    np.testing.assert_allclose(w, [[0.4 / 0.7, 0.3 / 0.7]], rtol=1e-6)
+    for bad in ([-1, 0, 1, 5], [1, 0, 1, 0], [-1, 3, 1, 1]):
+        with pytest.raises(ValueError, match="bone_parents"):
+            sk.prune_weights(dense, 2, [[0.2, 0.1, 1.5]], heads, bad)

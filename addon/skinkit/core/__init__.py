@@ -19,10 +19,11 @@ from .. import native
 from .arrays import as_float32, as_int32, as_matrices
 from .skin import DQS_SCALE_MODES, METHODS, Skin
 from .auto_weights import auto_weights
+from .auto_weights import prune as prune_weights
 from .ik import aim, two_bone_ik
 
 __all__ = ["Skin", "METHODS", "DQS_SCALE_MODES", "deform", "clear_cache", "lbs", "dqs", "blend",
-           "cor", "cor_centers", "auto_weights", "two_bone_ik", "aim", "local_to_armature",
+           "cor", "cor_centers", "auto_weights", "prune_weights", "two_bone_ik", "aim", "local_to_armature",
            "local_to_model", "skinning_matrices", "configure", "runtime_info"]
 
 

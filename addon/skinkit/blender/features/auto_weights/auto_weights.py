@@ -95,13 +95,6 @@ def _mirror(dense, positions, names):
     return out, int(has.sum())
 
 
-def _top_k(dense, k):
-    order = np.argsort(-dense, axis=1, kind="stable")[:, :k]
-    w = np.take_along_axis(dense, order, 1)
-    w /= np.maximum(w.sum(1, keepdims=True), 1e-30)
-    return order.astype(np.int32), w.astype(np.float32)
-
-
 def quantize(weights, totals=None):
     """(V,K) weights -> integer units of 1/_QUANTUM summing exactly to
     round(totals * _QUANTUM) per vertex (totals (V,), default one; largest
@@ -224,9 +217,10 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
         wm.progress_begin(0, 1)
     try:
         k = max(1, min(int(max_influences), len(names)))
+        parents = deform_parents(arm, names)
         indices, weights, report = core.auto_weights(positions, tris, heads, tails,
                                                      max_influences=k, smoothing=smoothing,
-                                                     bone_parents=deform_parents(arm, names))
+                                                     bone_parents=parents)
     except ValueError as e:
         raise UserError("Automatic weights for '%s' failed: %s" % (obj.name, e)) from None
     finally:
@@ -235,9 +229,12 @@ def run(obj, context, max_influences=4, smoothing=0, only_selected=False, keep_l
     mirrored = 0
     if mirror_x:
         dense = np.zeros((len(positions), len(names)))
-        np.put_along_axis(dense, indices, weights, 1)
+        # Summed, not assigned: a vertex's unused slots repeat its heaviest
+        # bone with weight 0 (assigned, they would erase that weight).
+        np.add.at(dense, (np.arange(len(positions))[:, None], indices), weights)
         dense, mirrored = _mirror(dense, positions, names)
-        indices, weights = _top_k(dense, k)
+        # Back to k a vertex by the solver's rule (the hierarchy's).
+        indices, weights = core.prune_weights(dense, k, positions, heads, parents)
     skipped = write_groups(obj, names, indices, weights, keep_locked,
                            None if locked_total is None else 1.0 - locked_total) + locked
     if not any(m.type == 'ARMATURE' and m.object == arm for m in obj.modifiers):
