@@ -622,6 +622,42 @@ struct Hierarchy {
   }
 };
 
+// x = L^-T D^-1 L^-1 x for `width` right-hand sides stored row-major (a
+// row's entries contiguous), L strictly lower in CSC (columns j: rows
+// inner[outer[j] .. outer[j+1])). Each entry of L is applied to the whole
+// row, in Eigen's order of operations per column: the same bits as its
+// solve. Compiled twice on x86-64: the AVX clone does the same mul and
+// sub in 4-wide registers (no FMA, which would round differently), chosen
+// at load time where the CPU has AVX.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__) && \
+    !defined(__SANITIZE_THREAD__)
+__attribute__((target_clones("avx", "default")))
+#endif
+void sweep(int32_t n, int64_t width, const Eigen::Index* outer, const int* inner,
+           const double* value, const double* D, double* x) {
+  for (int32_t j = 0; j < n; ++j) {  // L y = P b
+    const double* xj = &x[static_cast<size_t>(j) * width];
+    for (Eigen::Index q = outer[j]; q < outer[j + 1]; ++q) {
+      double* xi = &x[static_cast<size_t>(inner[q]) * width];
+      const double l = value[q];
+      for (int64_t c = 0; c < width; ++c) xi[c] -= xj[c] * l;
+    }
+  }
+  for (int32_t j = 0; j < n; ++j) {  // D z = y
+    const double inv = 1.0 / D[j];
+    double* xj = &x[static_cast<size_t>(j) * width];
+    for (int64_t c = 0; c < width; ++c) xj[c] = inv * xj[c];
+  }
+  for (int32_t j = n - 1; j >= 0; --j) {  // L^T x = z
+    double* xj = &x[static_cast<size_t>(j) * width];
+    for (Eigen::Index q = outer[j]; q < outer[j + 1]; ++q) {
+      const double* xi = &x[static_cast<size_t>(inner[q]) * width];
+      const double l = value[q];
+      for (int64_t c = 0; c < width; ++c) xj[c] -= l * xi[c];
+    }
+  }
+}
+
 // Phase times on stderr when SKINKIT_AUTO_WEIGHTS_TIMES is set (profiling).
 struct PhaseTimer {
   bool on = std::getenv("SKINKIT_AUTO_WEIGHTS_TIMES") != nullptr;
@@ -1085,27 +1121,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
           for (int j = 0; j < tie_count[v]; ++j)
             if (t[j] >= b0 && t[j] < b1) row[t[j] - b0] = mass[v] * heat[v];
         }
-        for (int32_t j = 0; j < n; ++j) {  // L y = P b
-          const double* xj = &x[static_cast<size_t>(j) * width];
-          for (Eigen::Index q = outer[j]; q < outer[j + 1]; ++q) {
-            double* xi = &x[static_cast<size_t>(inner[q]) * width];
-            const double l = value[q];
-            for (int64_t c = 0; c < width; ++c) xi[c] -= xj[c] * l;
-          }
-        }
-        for (int32_t j = 0; j < n; ++j) {  // D z = y
-          const double inv = 1.0 / D[j];
-          double* xj = &x[static_cast<size_t>(j) * width];
-          for (int64_t c = 0; c < width; ++c) xj[c] = inv * xj[c];
-        }
-        for (int32_t j = n - 1; j >= 0; --j) {  // L^T x = z
-          double* xj = &x[static_cast<size_t>(j) * width];
-          for (Eigen::Index q = outer[j]; q < outer[j + 1]; ++q) {
-            const double* xi = &x[static_cast<size_t>(inner[q]) * width];
-            const double l = value[q];
-            for (int64_t c = 0; c < width; ++c) xj[c] -= l * xi[c];
-          }
-        }
+        sweep(n, width, outer, inner, value, D.data(), x.data());
         for (int32_t v = 0; v < n; ++v) {
           const double* row = &x[static_cast<size_t>(perm[v]) * width];
           for (int64_t b = b0; b < b1; ++b)
