@@ -628,8 +628,9 @@ struct Hierarchy {
 // row, in Eigen's order of operations per column: the same bits as its
 // solve. Compiled twice on x86-64: the AVX clone does the same mul and
 // sub in 4-wide registers (no FMA, which would round differently), chosen
-// at load time where the CPU has AVX.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__) && \
+// at load time where the CPU has AVX (Linux: the loader picks the clone).
+#if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && \
+    !defined(__SANITIZE_ADDRESS__) && \
     !defined(__SANITIZE_THREAD__)
 __attribute__((target_clones("avx", "default")))
 #endif
