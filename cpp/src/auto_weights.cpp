@@ -52,12 +52,10 @@ Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
 // the exact one would choose among all bones it chooses among the rest.
 struct Segments {
   typedef double v2d __attribute__((vector_size(16)));
-  int32_t count = 0;
   std::vector<v2d> ax, ay, az, ux, uy, uz, inv;  // two bones a vector; the pad a far point
   double slack = 0.0;                            // bound on |approximate - exact| distance
 
   Segments(const std::vector<Vec3>& heads, const std::vector<Vec3>& tails, double extent) {
-    count = static_cast<int32_t>(heads.size());
     const size_t pairs = (heads.size() + 1) / 2;
     for (auto* c : {&ax, &ay, &az, &ux, &uy, &uz, &inv}) c->assign(pairs, v2d{0, 0});
     double r = extent;
@@ -952,7 +950,10 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
         const double reach =
             1.01 * 1.0005 * (bound * (1 + 1e-4) + 1e-12 * diag) + segments.slack;
         int32_t count = 0;
-        for (int32_t b = 0; b < nb; ++b) candidates[count] = b, count += d2[b] <= reach * reach;
+        for (int32_t b = 0; b < nb; ++b) {  // written always, kept where near enough
+          candidates[count] = b;
+          count += d2[b] <= reach * reach;
+        }
         double mindist = 1e300;
         for (int32_t c = 0; c < count; ++c) {
           const int32_t b = candidates[c];

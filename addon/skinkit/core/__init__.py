@@ -23,8 +23,8 @@ from .auto_weights import prune as prune_weights
 from .ik import aim, two_bone_ik
 
 __all__ = ["Skin", "METHODS", "DQS_SCALE_MODES", "deform", "clear_cache", "lbs", "dqs", "blend",
-           "cor", "cor_centers", "auto_weights", "prune_weights", "two_bone_ik", "aim", "local_to_armature",
-           "local_to_model", "skinning_matrices", "configure", "runtime_info"]
+           "cor", "cor_centers", "auto_weights", "prune_weights", "two_bone_ik", "aim",
+           "local_to_armature", "local_to_model", "skinning_matrices", "configure", "runtime_info"]
 
 
 def deform(method, rest_positions, skinning_matrices, bone_indices, bone_weights,
