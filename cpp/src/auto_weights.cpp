@@ -805,10 +805,9 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
 
   mark("triangles");
   // The elimination order (AMD) and the factor's structure depend only on
-  // the matrix's pattern: every triangle edge and the diagonal when every
-  // piece of the mesh sees a bone (the usual case). That analysis runs on its
-  // own thread while the bones' visibility is found, and is kept if no piece
-  // turns out hidden (else the matrix's pattern differs: analysed again).
+  // the matrix's pattern: every triangle edge and the diagonal (the edges of
+  // a piece that no bone reaches stay in it as zeros). That analysis runs on
+  // its own thread while the bones' visibility is found.
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   std::exception_ptr analysis_error;
   const int32_t solve_threads = d.threads > 0 ? d.threads : default_thread_count();
@@ -1045,8 +1044,10 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     const auto& tr = tris[t];
     for (int c = 0; c < 3; ++c) {
       const int32_t i = tr[(c + 1) % 3], j = tr[(c + 2) % 3];
-      if (!solved[i]) continue;  // whole components are in or out together
-      const double w = 0.5 * cot[t][c] + 0.5 * graph;  // each edge is seen from two sides
+      // Whole components are in or out together. An edge of a piece left out
+      // of the solve stays in the pattern with the value 0: the pattern is
+      // then the one analysed beforehand, whatever is hidden.
+      const double w = solved[i] ? 0.5 * cot[t][c] + 0.5 * graph : 0.0;  // seen from two sides
       // The lower triangle only: the factorization reads no other.
       entries.emplace_back(std::max(i, j), std::min(i, j), -w);
       diagonal[i] += w;
@@ -1071,11 +1072,7 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   mark("matrix");
   if (analysis.joinable()) analysis.join();
   if (analysis_error) std::rethrow_exception(analysis_error);
-  if (report.hidden_components > 0) {
-    solver.compute(A);
-  } else {
-    solver.factorize(A);
-  }
+  solver.factorize(A);
   if (solver.info() != Eigen::Success)
     throw InvalidArgument("positions: the heat system could not be factored");
 
