@@ -1166,49 +1166,54 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     Grid grid{diag / 64.0, lo, {}};
     for (int32_t v = 0; v < n; ++v)
       if (solved[v]) grid.insert(p[v], v);
-    for (int32_t v = 0; v < n; ++v) {
-      if (solved[v]) continue;
-      const auto c = grid.coord(p[v]);
-      int32_t best = -1;
-      double best_d = std::numeric_limits<double>::infinity();
-      // Shells of cells of growing radius; after the first hit, one more
-      // shell (a closer point may sit there); far away, all solved vertices.
-      auto scan = [&](int64_t r) {
-        for (int64_t dx = -r; dx <= r; ++dx)
-          for (int64_t dy = -r; dy <= r; ++dy)
-            for (int64_t dz = -r; dz <= r; ++dz) {
-              if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
-              auto it = grid.cells.find(Grid::key(c[0] + dx, c[1] + dy, c[2] + dz));
-              if (it == grid.cells.end()) continue;
-              for (int32_t u : it->second) {
-                const double dist = norm(sub(p[u], p[v]));
-                if (dist < best_d) {
-                  best_d = dist;
-                  best = u;
+    // In parallel: each vertex writes its own row, from rows of solved ones.
+    std::vector<char> copied(n, 0);
+    parallel_for(n, 256, d.threads, [&](int64_t begin, int64_t end) {
+      for (int64_t v = begin; v < end; ++v) {
+        if (solved[v]) continue;
+        const auto c = grid.coord(p[v]);
+        int32_t best = -1;
+        double best_d = std::numeric_limits<double>::infinity();
+        // Shells of cells of growing radius; after the first hit, one more
+        // shell (a closer point may sit there); far away, all solved vertices.
+        auto scan = [&](int64_t r) {
+          for (int64_t dx = -r; dx <= r; ++dx)
+            for (int64_t dy = -r; dy <= r; ++dy)
+              for (int64_t dz = -r; dz <= r; ++dz) {
+                if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
+                auto it = grid.cells.find(Grid::key(c[0] + dx, c[1] + dy, c[2] + dz));
+                if (it == grid.cells.end()) continue;
+                for (int32_t u : it->second) {
+                  const double dist = norm(sub(p[u], p[v]));
+                  if (dist < best_d) {
+                    best_d = dist;
+                    best = u;
+                  }
                 }
               }
+        };
+        int64_t r = 0;
+        for (; r <= 8 && best < 0; ++r) scan(r);
+        if (best >= 0) {
+          scan(r);
+        } else {
+          for (int32_t u = 0; u < n; ++u) {
+            if (!solved[u]) continue;
+            const double dist = norm(sub(p[u], p[v]));
+            if (dist < best_d) {
+              best_d = dist;
+              best = u;
             }
-      };
-      int64_t r = 0;
-      for (; r <= 8 && best < 0; ++r) scan(r);
-      if (best >= 0) {
-        scan(r);
-      } else {
-        for (int32_t u = 0; u < n; ++u) {
-          if (!solved[u]) continue;
-          const double dist = norm(sub(p[u], p[v]));
-          if (dist < best_d) {
-            best_d = dist;
-            best = u;
           }
         }
+        if (best >= 0) {
+          std::copy(&w[static_cast<size_t>(best) * nb], &w[static_cast<size_t>(best) * nb] + nb,
+                    &w[static_cast<size_t>(v) * nb]);
+          copied[v] = 1;
+        }
       }
-      if (best >= 0) {
-        std::copy(&w[static_cast<size_t>(best) * nb], &w[static_cast<size_t>(best) * nb] + nb,
-                  &w[static_cast<size_t>(v) * nb]);
-        ++report.copied_vertices;
-      }
-    }
+    });
+    report.copied_vertices = static_cast<int32_t>(std::count(copied.begin(), copied.end(), 1));
   }
 
   mark("fill/smooth");
