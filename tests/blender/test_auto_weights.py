@@ -202,6 +202,33 @@ def test_options_locked_groups_selected_bones_and_mirror():
     assert pairs > 100
 
 
+def test_fan_triangles_read_every_polygon_as_blender_stores_it():
+    # The corners come from the .corner_vert attribute on Blender 4+, from the
+    # loops on 3.x; one polygon size takes a strided path, mixed sizes the
+    # general one. Both against the polygons' own vertices, fan by fan.
+    from skinkit.blender.data.mesh import polygon_corners
+    from skinkit.blender.features.auto_weights.auto_weights import fan_triangles
+    mixed = bpy.data.meshes.new("Mixed")
+    verts = [(np.cos(a), np.sin(a), 0.1 * a) for a in np.linspace(0, 6, 12)]
+    mixed.from_pydata(verts, [], [(0, 1, 2), (2, 3, 4, 5), (5, 6, 7, 8, 9), (9, 10, 11, 0)])
+    quads = bpy.data.meshes.new("Quads")
+    grid = [(x, y, 0.0) for y in range(4) for x in range(5)]
+    quads.from_pydata(grid, [], [(y * 5 + x, y * 5 + x + 1, y * 5 + x + 6, y * 5 + x + 5)
+                                 for y in range(3) for x in range(4)])
+    tris = bpy.data.meshes.new("Triangles")
+    tris.from_pydata(grid, [], [(0, 1, 6), (6, 5, 0), (7, 8, 13), (2, 3, 9)])
+    for mesh in (mixed, quads, tris):
+        start, total, corners = polygon_corners(mesh)
+        np.testing.assert_array_equal(start, [p.loop_start for p in mesh.polygons])
+        np.testing.assert_array_equal(total, [p.loop_total for p in mesh.polygons])
+        np.testing.assert_array_equal(corners, [lp.vertex_index for lp in mesh.loops])
+        expected = [(p.vertices[0], p.vertices[i], p.vertices[i + 1])
+                    for p in mesh.polygons for i in range(1, len(p.vertices) - 1)]
+        got = fan_triangles(mesh)
+        assert got.shape == (len(expected), 3), mesh.name
+        np.testing.assert_array_equal(got, expected)
+
+
 def test_errors_are_clear():
     harness.open_fixture("06_weights_corpus")
     obj = bpy.data.objects["Clean"]

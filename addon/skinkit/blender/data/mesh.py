@@ -14,6 +14,28 @@ def rest_positions(mesh):
     return co.reshape(-1, 3)
 
 
+def polygon_corners(mesh):
+    """(loop_start (P,), loop_total (P,), corner vertex indices (L,)), int32:
+    each polygon's corners and the vertex of every corner."""
+    count = len(mesh.polygons)
+    start = np.empty(count, dtype=np.int32)
+    mesh.polygons.foreach_get("loop_start", start)
+    corners = np.empty(len(mesh.loops), dtype=np.int32)
+    corner_vert = mesh.attributes.get(".corner_vert")
+    if corner_vert is not None and corner_vert.domain == 'CORNER' and corner_vert.data_type == 'INT':
+        # Blender 4.0+: the corners' vertices are an attribute, copied at once
+        # (loops' vertex_index goes through RNA one corner at a time: 24 ms
+        # against 0.1 ms at 360k corners), and the polygons are offsets into
+        # the corners, so each one's size is the next one's start minus its own.
+        corner_vert.data.foreach_get("value", corners)
+        total = np.diff(np.append(start, np.int32(len(mesh.loops)))).astype(np.int32)
+    else:
+        total = np.empty(count, dtype=np.int32)
+        mesh.polygons.foreach_get("loop_total", total)
+        mesh.loops.foreach_get("vertex_index", corners)
+    return start, total, corners
+
+
 def triangles(mesh):
     """(T,3) int32 vertex indices of the mesh's triangulation."""
     mesh.calc_loop_triangles()

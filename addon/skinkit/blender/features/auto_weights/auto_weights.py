@@ -11,7 +11,7 @@ import numpy as np
 from .... import core
 from ....core.mirror import mirror_name, mirror_partners
 from ... import compat
-from ...data.mesh import rest_positions
+from ...data.mesh import polygon_corners, rest_positions
 from ...data.weights import dense_weights
 from ...deformer import live
 from ...errors import UserError
@@ -117,13 +117,18 @@ def fan_triangles(mesh):
     """(T,3) int32 vertex indices: each polygon as a fan from its first corner.
     For the heat solve only (a cotangent Laplacian does not need Blender's
     beauty triangulation): 10x faster than calc_loop_triangles at 60k."""
-    count = len(mesh.polygons)
-    start = np.empty(count, dtype=np.int64)
-    total = np.empty(count, dtype=np.int64)
-    mesh.polygons.foreach_get("loop_start", start)
-    mesh.polygons.foreach_get("loop_total", total)
-    corners = np.empty(len(mesh.loops), dtype=np.int32)
-    mesh.loops.foreach_get("vertex_index", corners)
+    start, total, corners = polygon_corners(mesh)
+    count = len(start)
+    if count and total[0] >= 3 and (total == total[0]).all() \
+            and (start == np.arange(count, dtype=np.int64) * total[0]).all():
+        # Every polygon of one size (an imported character's triangles, a
+        # subdivided mesh's quads): the fans as one strided copy.
+        m = int(total[0])
+        c = corners.reshape(count, m)
+        j = np.arange(1, m - 1)
+        return np.stack([np.repeat(c[:, :1], m - 2, 1), c[:, j], c[:, j + 1]],
+                        axis=2).reshape(-1, 3)
+    start, total = start.astype(np.int64), total.astype(np.int64)
     per = np.maximum(total - 2, 0)
     poly = np.repeat(np.arange(count), per)
     # i = 1 .. total-2 within each polygon

@@ -34,7 +34,7 @@ from ....core import point_cache
 from ....core import pose as core_pose
 from ....core.subdivision import Subdivider
 from ... import compat
-from ...data.mesh import object_to_armature, rest_positions
+from ...data.mesh import object_to_armature, polygon_corners, rest_positions
 from ...data.updates import live_updates_held
 from ...deformer import binding, live
 from ...deformer.mesh_skin import FrameInputs, dqs_scale_mode
@@ -214,10 +214,7 @@ class Progress:
 def subdivider(obj, levels, boundary="ALL"):
     """The OpenSubdiv refiner of obj's cage (its faces and edge creases)."""
     mesh = obj.data
-    sizes = np.empty(len(mesh.polygons), dtype=np.int32)
-    mesh.polygons.foreach_get("loop_total", sizes)
-    indices = np.empty(len(mesh.loops), dtype=np.int32)
-    mesh.loops.foreach_get("vertex_index", indices)
+    _, sizes, indices = polygon_corners(mesh)
     edges, weights = compat.edge_creases(mesh)
     try:
         return Subdivider(len(mesh.vertices), sizes, indices, levels, edges, weights, boundary)
