@@ -967,13 +967,22 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
           const int32_t b = candidates[c];
           if (dist[b] > limit) continue;
           if (use_visibility) {
-            // Hidden by a surface the segment enters, or leaves where the
-            // bone does not pass through that piece.
+            // Hidden by a surface of the vertex's own piece that the segment
+            // enters, or leaves where the bone does not pass through that
+            // piece. Other pieces never hide a bone: separate pieces (armour
+            // plates, a robot's shells, clothes, eyes) lie over or beside the
+            // body, and the segment from one of them to its bone often crosses
+            // another. Hidden so (as Blender's bone heat hides it), a piece
+            // took its weights from its own vertices that saw a bone, or, when
+            // none did, from the nearest weighted surface: BrainStem's mean
+            // and p99 deviation 2.2x the present ones, Xbot's p99 6x.
             const auto& through = pierced[b];
+            const int32_t own = component[v];
             const bool hidden = bvh.crossings(
                 p[v], sub(closest[b], p[v]), 1e-6, 1.0 - 1e-6, static_cast<int32_t>(v),
                 [&](const Bvh::Tri& tr, bool entering) {
-                  return entering || !std::binary_search(through.begin(), through.end(), tr.piece);
+                  return tr.piece == own &&
+                         (entering || !std::binary_search(through.begin(), through.end(), own));
                 });
             if (hidden) continue;
           }

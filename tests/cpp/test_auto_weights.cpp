@@ -152,6 +152,42 @@ TEST(AutoWeightsHeat, NearestBoneBehindASurfaceGivesNoHeatToAFartherOne) {
   for (int v = 0; v < nv; ++v) EXPECT_GT(w[v * 2], 0.99) << "vertex " << v;
 }
 
+TEST(AutoWeightsHeat, APieceOverAnotherSeesItsBonesThroughIt) {
+  // A sleeve (a piece of its own) over a limb, across the limb's joint. The
+  // segment from a sleeve vertex to its bone crosses the limb's surface:
+  // another piece, which hides nothing. Before, it hid the bones from every
+  // sleeve vertex, so the sleeve was a piece that no bone reaches, filled with
+  // copies of the nearest limb vertices' weights (report: 1 hidden piece, 156
+  // copied vertices); now it is solved, blending along the sleeve as the limb
+  // does.
+  Mesh m;
+  add_tube(m, 0, 0, 0.25f, 0, 2, 21, 12);
+  const int limb = static_cast<int>(m.positions.size() / 3);
+  add_tube(m, 0, 0, 0.32f, 0.5f, 1.5f, 13, 12);
+  const std::vector<float> heads{0, 0, 0.1f, 0, 0, 1.0f};
+  const std::vector<float> tails{0, 0, 1.0f, 0, 0, 1.9f};
+  const std::vector<int32_t> parents{-1, 0};
+  const int nv = static_cast<int>(m.positions.size() / 3);
+  const Result r = solve(m, heads, tails, 4, &parents);
+  EXPECT_EQ(r.report.components, 2);
+  EXPECT_EQ(r.report.hidden_components, 0);
+  EXPECT_EQ(r.report.copied_vertices, 0);
+  EXPECT_EQ(r.report.unseen_vertices, 0);
+  const auto w = dense(r, nv, 2);
+  // Ring by ring (the caps' centres left out): bone 1's weight grows along
+  // the sleeve, from bone 0 at its lower end to bone 1 at its upper one.
+  double previous = -1.0;
+  for (int ring = 0; ring < 13; ++ring) {
+    double sum = 0.0;
+    for (int s = 0; s < 12; ++s) sum += w[(limb + ring * 12 + s) * 2 + 1];
+    const double mean = sum / 12;
+    EXPECT_GE(mean, previous - 1e-6) << "ring " << ring;
+    previous = mean;
+    if (ring == 0) EXPECT_LT(mean, 0.1);
+    if (ring == 12) EXPECT_GT(mean, 0.9);
+  }
+}
+
 TEST(AutoWeightsHeat, BonePokingOutOfItsLimbIsSeenFromInside) {
   // A limb whose second bone leans out through the skin near the tip (rigs
   // often do: arm or tail bones not quite inside the mesh). A vertex on the
