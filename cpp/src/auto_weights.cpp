@@ -928,6 +928,24 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     const auto keyed = morton_sorted(p);
     for (int32_t v = 0; v < n; ++v) ray_order[v] = keyed[v].second;
   }
+  // A bone that folds back over its parent (starts at the parent's tail and
+  // turns by more than 90 degrees from it): folded_parent[b], else -1. Where a
+  // vertex's nearest point is that joint on both, the two tie as sources (as
+  // at any joint), but here the region tied is everything beyond the chain's
+  // end, which is the child's: importers make such leaves (the glTF
+  // importer's head bone of CesiumMan runs from the neck's top back down over
+  // the neck, so the whole head was split 0.50 / 0.50 by bone heat and by
+  // SkinKit, against the artist's 0.94 on the head bone). The parent is then
+  // no source there. Needs the hierarchy (bone_parents).
+  std::vector<int32_t> folded_parent(nb, -1);
+  if (d.bone_parents)
+    for (int32_t b = 0; b < nb; ++b) {
+      const int32_t q = d.bone_parents[b];
+      if (q < 0) continue;
+      const Vec3 up = sub(tails[q], heads[q]), down = sub(tails[b], heads[b]);
+      const bool at_tail = norm(sub(heads[b], tails[q])) <= 0.1 * norm(up);
+      if (dot(up, down) < 0 && at_tail) folded_parent[b] = q;
+    }
   auto find_heat = [&](bool use_visibility) {
     // Blocks claimed as threads finish (the analysis thread may hold a core).
     parallel_for_blocks(n, 1024, 1024, d.threads, [&](int64_t begin, int64_t end) {
@@ -988,6 +1006,28 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
           }
           if (nearest[v] < 0) nearest[v] = b;
           ties[static_cast<size_t>(v) * kTies + tie_count[v]++] = b;
+        }
+        if (tie_count[v] > 1) {
+          // A parent tied at the joint with a child folded over it (the
+          // vertex beyond the parent's tail and before the child's head):
+          // no source. Along the overlap (nearest points inside the
+          // segments) both stay sources.
+          int32_t* t = &ties[static_cast<size_t>(v) * kTies];
+          const auto beyond_tail = [&](int32_t b) {
+            return dot(sub(p[v], tails[b]), sub(tails[b], heads[b])) >= 0;
+          };
+          const auto before_head = [&](int32_t b) {
+            return dot(sub(p[v], heads[b]), sub(tails[b], heads[b])) <= 0;
+          };
+          int32_t kept = 0;
+          for (int32_t a = 0; a < tie_count[v]; ++a) {
+            bool folded_over = false;
+            for (int32_t c = 0; c < tie_count[v]; ++c)
+              folded_over |= folded_parent[t[c]] == t[a] && beyond_tail(t[a]) && before_head(t[c]);
+            if (!folded_over) t[kept++] = t[a];
+          }
+          tie_count[v] = kept;  // at least one: a child is never its own parent
+          nearest[v] = t[0];
         }
         if (nearest[v] >= 0) {
           const double dd = std::max(mindist, 1e-4 * diag);

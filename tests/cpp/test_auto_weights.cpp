@@ -188,6 +188,38 @@ TEST(AutoWeightsHeat, APieceOverAnotherSeesItsBonesThroughIt) {
   }
 }
 
+TEST(AutoWeightsHeat, ALeafFoldedBackOverItsParentTakesWhatLiesBeyondTheChain) {
+  // A neck bone up a tube, and its child (the head) starting at the neck's
+  // top and running back down over it, as the glTF importer makes leaf bones
+  // (CesiumMan's head). Every vertex above the neck is nearest to the joint
+  // on both, a tie: with the hierarchy the child takes that region (the
+  // artist's choice on CesiumMan, 0.94); without it both are sources there,
+  // 0.50 / 0.50. Along the overlap the rule changes nothing (there the
+  // nearest points are inside the segments).
+  Mesh m;
+  add_tube(m, 0, 0, 0.25f, 0, 2, 21, 12);
+  const std::vector<float> heads{0, 0, 0.1f, 0, 0, 1.2f};
+  const std::vector<float> tails{0, 0, 1.2f, 0.002f, 0, 0.1f};
+  const std::vector<int32_t> parents{-1, 0};
+  const int nv = static_cast<int>(m.positions.size() / 3);
+  const auto with = dense(solve(m, heads, tails, 4, &parents), nv, 2);
+  const auto without = dense(solve(m, heads, tails, 4), nv, 2);
+  int above = 0, along = 0;
+  for (int v = 0; v < nv; ++v) {
+    const float z = m.positions[3 * v + 2];
+    if (z > 1.5f) {
+      ++above;
+      EXPECT_GT(with[v * 2 + 1], 0.9) << "vertex " << v;
+      EXPECT_NEAR(without[v * 2 + 1], 0.5, 0.1) << "vertex " << v;
+    } else if (z > 0.3f && z < 0.8f) {
+      ++along;
+      EXPECT_NEAR(with[v * 2 + 1], without[v * 2 + 1], 0.1) << "vertex " << v;
+    }
+  }
+  EXPECT_GT(above, 50);
+  EXPECT_GT(along, 40);
+}
+
 TEST(AutoWeightsHeat, BonePokingOutOfItsLimbIsSeenFromInside) {
   // A limb whose second bone leans out through the skin near the tip (rigs
   // often do: arm or tail bones not quite inside the mesh). A vertex on the
