@@ -627,9 +627,19 @@ struct Hierarchy {
 // solve. Compiled twice on x86-64: the AVX clone does the same mul and
 // sub in 4-wide registers (no FMA, which would round differently), chosen
 // at load time where the CPU has AVX (Linux: the loader picks the clone).
-#if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && \
-    !defined(__SANITIZE_ADDRESS__) && \
-    !defined(__SANITIZE_THREAD__)
+// Not under the sanitizers: the clone's resolver runs while the program is
+// relocated, before their runtimes start (TSan's build, with Clang, crashed
+// at startup). GCC names them __SANITIZE_*__, Clang answers __has_feature.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
+    __has_feature(memory_sanitizer)
+#define SKINKIT_SANITIZED 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define SKINKIT_SANITIZED 1
+#endif
+#if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && !defined(SKINKIT_SANITIZED)
 __attribute__((target_clones("avx", "default")))
 #endif
 void sweep(int32_t n, int64_t width, const Eigen::Index* outer, const int* inner,
