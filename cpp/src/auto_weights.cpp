@@ -66,13 +66,9 @@ struct Segments {
       const Vec3 a = real ? heads[b] : Vec3{1e150, 1e150, 1e150};
       const Vec3 u = real ? sub(tails[b], heads[b]) : Vec3{0, 0, 0};
       const double len2 = dot(u, u);
-      ax[b / 2][b % 2] = a[0];
-      ay[b / 2][b % 2] = a[1];
-      az[b / 2][b % 2] = a[2];
-      ux[b / 2][b % 2] = u[0];
-      uy[b / 2][b % 2] = u[1];
-      uz[b / 2][b % 2] = u[2];
-      inv[b / 2][b % 2] = len2 > 0 ? 1.0 / len2 : 0.0;
+      const double values[7] = {a[0], a[1], a[2], u[0], u[1], u[2], len2 > 0 ? 1.0 / len2 : 0.0};
+      std::vector<v2d>* fields[7] = {&ax, &ay, &az, &ux, &uy, &uz, &inv};
+      for (int f = 0; f < 7; ++f) (*fields[f])[b / 2][b % 2] = values[f];
       if (real)
         for (int c = 0; c < 3; ++c) r = std::max({r, std::abs(a[c]), std::abs(tails[b][c])});
     }
