@@ -678,6 +678,41 @@ struct PhaseTimer {
 
 }  // namespace
 
+// Joints off a bone's segment. A bone's tail points at one child at most; its
+// other children (legs and spine from the hips, arms and neck from the chest,
+// the legs and tail of a quadruped's pelvis) start elsewhere, and the skin
+// between the bone and those joints moves with the bone: a child turns about
+// its own head. Bone heat's sources are the segments alone, so that skin
+// went to the children or to other bones (the Mixamo rigs' pelvis, less than
+// a third on their `Hips`, a stub, where the artist gives it 0.8; CesiumMan's
+// upper chest 0.15 on its bone against the artist's 0.54). So a bone with two
+// or more children also owns, as a source, the segment from its own segment's
+// nearest point to each of their heads that is off it (by more than
+// min_length, 1e-3 of the mesh's diagonal: not relative to the bone, which
+// importers make of any length; Blender 4.5's glTF importer makes the Mixamo
+// rigs' Hips 1000 units long, out through the head). A bone with one child
+// does not: its segment was placed away from that child on purpose (the
+// Fox's root, through the body, which the artist leaves unweighted, would
+// take the body's lower half: in a trial the Fox's mean 0.000442 without that
+// connector, 0.000511 with it).
+void add_connectors(const int32_t* parents, const std::vector<Vec3>& heads,
+                    const std::vector<Vec3>& tails, double min_length, std::vector<Vec3>& src_heads,
+                    std::vector<Vec3>& src_tails, std::vector<int32_t>& src_bone) {
+  const int32_t nb = static_cast<int32_t>(heads.size());
+  std::vector<int32_t> children(nb, 0);
+  for (int32_t b = 0; b < nb; ++b)
+    if (parents[b] >= 0) ++children[parents[b]];
+  for (int32_t c = 0; c < nb; ++c) {
+    const int32_t q = parents[c];
+    if (q < 0 || children[q] < 2) continue;
+    const Vec3 a = closest_on_segment(heads[c], heads[q], tails[q]);
+    if (norm(sub(heads[c], a)) <= min_length) continue;
+    src_heads.push_back(a);
+    src_tails.push_back(heads[c]);
+    src_bone.push_back(q);
+  }
+}
+
 AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bones,
                                        float* out_weights) {
   PhaseTimer mark;
@@ -852,9 +887,18 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     heads[b] = {d.bone_heads[3 * b], d.bone_heads[3 * b + 1], d.bone_heads[3 * b + 2]};
     tails[b] = {d.bone_tails[3 * b], d.bone_tails[3 * b + 1], d.bone_tails[3 * b + 2]};
   }
-  const Segments segments(heads, tails, std::max({std::abs(lo[0]), std::abs(lo[1]), std::abs(lo[2]),
-                                                 std::abs(hi[0]), std::abs(hi[1]), std::abs(hi[2]),
-                                                 diag}));
+  // The heat's sources: every bone's segment, then, with the hierarchy, the
+  // joints' connectors (add_connectors). src_bone[s]: the bone a source is.
+  std::vector<Vec3> src_heads = heads, src_tails = tails;
+  std::vector<int32_t> src_bone(nb);
+  for (int32_t b = 0; b < nb; ++b) src_bone[b] = b;
+  if (d.bone_parents)
+    add_connectors(d.bone_parents, heads, tails, 1e-3 * diag, src_heads, src_tails, src_bone);
+  const int32_t ns = static_cast<int32_t>(src_bone.size());
+  if (mark.on) std::fprintf(stderr, "auto_weights %d bones, %d connectors\n", nb, ns - nb);
+  const Segments segments(src_heads, src_tails,
+                          std::max({std::abs(lo[0]), std::abs(lo[1]), std::abs(lo[2]),
+                                    std::abs(hi[0]), std::abs(hi[1]), std::abs(hi[2]), diag}));
   Bvh bvh;
   if (d.visibility) bvh.build(p, tris);
   mark("bvh");
@@ -872,12 +916,12 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
         // can be the exact nearest (the lowest-numbered of equals, as a scan
         // of all bones takes).
         segments.distances2(p[v], d2.data());
-        const double near = std::sqrt(*std::min_element(d2.begin(), d2.begin() + nb));
+        const double near = std::sqrt(*std::min_element(d2.begin(), d2.begin() + ns));
         const double reach = (near + 2 * segments.slack) * (1 + 1e-12);
         double best = 1e300;
-        for (int32_t b = 0; b < nb; ++b) {
+        for (int32_t b = 0; b < ns; ++b) {
           if (d2[b] > reach * reach) continue;
-          const Vec3 q = sub(closest_on_segment(p[v], heads[b], tails[b]), p[v]);
+          const Vec3 q = sub(closest_on_segment(p[v], src_heads[b], src_tails[b]), p[v]);
           const double dq = dot(q, q);
           if (dq < best) {
             best = dq;
@@ -891,8 +935,8 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
     if (d.visibility) bvh.orient(reversed, component);
   }
   mark("normals");
-  auto source_distance = [&](int64_t v, int32_t b, Vec3* closest) {
-    *closest = closest_on_segment(p[v], heads[b], tails[b]);
+  auto source_distance = [&](int64_t v, int32_t s, Vec3* closest) {
+    *closest = closest_on_segment(p[v], src_heads[s], src_tails[s]);
     const Vec3 away = sub(p[v], *closest);
     const double dist = norm(away);
     const double cosine = dist > 0 ? dot(away, normals[v]) / dist : 0.0;
@@ -905,11 +949,11 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   // skin the vertex is on): Blender's bone heat never counts a surface left
   // from inside. A piece the bone does not pass through (a plate beside a
   // limb, seeing a far bone through its own back) still hides it.
-  std::vector<std::vector<int32_t>> pierced(nb);
+  std::vector<std::vector<int32_t>> pierced(ns);
   if (d.visibility)
-    for (int32_t b = 0; b < nb; ++b) {
+    for (int32_t b = 0; b < ns; ++b) {
       auto& pieces = pierced[b];
-      bvh.crossings(heads[b], sub(tails[b], heads[b]), 0.0, 1.0, -1,
+      bvh.crossings(src_heads[b], sub(src_tails[b], src_heads[b]), 0.0, 1.0, -1,
                     [&](const Bvh::Tri& tr, bool) {
                       pieces.push_back(tr.piece);
                       return false;
@@ -955,9 +999,9 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
   auto find_heat = [&](bool use_visibility) {
     // Blocks claimed as threads finish (the analysis thread may hold a core).
     parallel_for_blocks(n, 1024, 1024, d.threads, [&](int64_t begin, int64_t end) {
-      std::vector<double> dist(nb), d2(2 * segments.ax.size());
-      std::vector<Vec3> closest(nb);
-      std::vector<int32_t> candidates(nb);
+      std::vector<double> dist(ns), d2(2 * segments.ax.size());
+      std::vector<Vec3> closest(ns);
+      std::vector<int32_t> candidates(ns);
       for (int64_t i = begin; i < end; ++i) {
         const int64_t v = ray_order[i];
         // The source distance is at least the distance / 1.0005 (the normal
@@ -967,13 +1011,13 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
         // distances only for the others, in bone order as before.
         segments.distances2(p[v], d2.data());
         const int32_t first =
-            static_cast<int32_t>(std::min_element(d2.begin(), d2.begin() + nb) - d2.begin());
+            static_cast<int32_t>(std::min_element(d2.begin(), d2.begin() + ns) - d2.begin());
         Vec3 unused;
         const double bound = source_distance(v, first, &unused);
         const double reach =
             1.01 * 1.0005 * (bound * (1 + 1e-4) + 1e-12 * diag) + segments.slack;
         int32_t count = 0;
-        for (int32_t b = 0; b < nb; ++b) {  // written always, kept where near enough
+        for (int32_t b = 0; b < ns; ++b) {  // written always, kept where near enough
           candidates[count] = b;
           count += d2[b] <= reach * reach;
         }
@@ -1010,8 +1054,12 @@ AutoWeightsReport compute_auto_weights(const AutoWeightsDesc& d, int32_t* out_bo
                 });
             if (hidden) continue;
           }
-          if (nearest[v] < 0) nearest[v] = b;
-          ties[static_cast<size_t>(v) * kTies + tie_count[v]++] = b;
+          // A bone's segment and its connectors tie as one source.
+          const int32_t bone = src_bone[b];
+          int32_t* t = &ties[static_cast<size_t>(v) * kTies];
+          if (std::find(t, t + tie_count[v], bone) != t + tie_count[v]) continue;
+          if (nearest[v] < 0) nearest[v] = bone;
+          t[tie_count[v]++] = bone;
         }
         if (tie_count[v] > 1) {
           // A parent tied at the joint with a child folded over it (the

@@ -220,6 +220,64 @@ TEST(AutoWeightsHeat, ALeafFoldedBackOverItsParentTakesWhatLiesBeyondTheChain) {
   EXPECT_GT(along, 40);
 }
 
+TEST(AutoWeightsHeat, JointsOffAParentsSegmentMoveWithTheParent) {
+  // A trunk (a tube of radius 0.5) around a pelvis bone that is a short stub
+  // pointing back from the centre, as the glTF importer makes Mixamo's Hips:
+  // its three children (two legs and the spine) start off its segment. The
+  // skin between the stub and those joints moves with the pelvis (a child
+  // turns about its own head). With the hierarchy the pelvis owns the
+  // connectors from its segment to those heads as sources of its heat; the
+  // segments alone (without the hierarchy, and Blender's bone heat) give the
+  // band round the hips mostly to the legs and the spine.
+  Mesh m;
+  add_tube(m, 0, 0, 0.5f, 0, 2, 41, 24);
+  const std::vector<float> heads{0, 0, 1.0f,         // 0 pelvis (stub)
+                                 0.3f, 0, 0.85f,     // 1 left leg
+                                 -0.3f, 0, 0.85f,    // 2 right leg
+                                 0, 0, 1.25f};       // 3 spine
+  const std::vector<float> tails{0, -0.08f, 1.0f,  0.3f, 0, 0.05f,
+                                 -0.3f, 0, 0.05f,  0, 0, 1.95f};
+  const std::vector<int32_t> parents{-1, 0, 0, 0};
+  const int nv = static_cast<int>(m.positions.size() / 3);
+  const auto with = dense(solve(m, heads, tails, 4, &parents), nv, 4);
+  const auto without = dense(solve(m, heads, tails, 4), nv, 4);
+  double pelvis_with = 0, pelvis_without = 0;
+  int band = 0;
+  for (int v = 0; v < nv; ++v) {
+    const float z = m.positions[3 * v + 2];
+    if (z < 0.9f || z > 1.1f) continue;
+    ++band;
+    pelvis_with += with[v * 4];
+    pelvis_without += without[v * 4];
+  }
+  ASSERT_GT(band, 50);
+  pelvis_with /= band;
+  pelvis_without /= band;
+  EXPECT_GT(pelvis_with, 0.5) << "without the hierarchy " << pelvis_without;
+  EXPECT_LT(pelvis_without, 0.35);
+  // Far from the hips little changes: the legs' lower parts stay the legs'.
+  for (int v = 0; v < nv; ++v)
+    if (m.positions[3 * v + 2] < 0.4f)
+      EXPECT_GT(with[v * 4 + 1] + with[v * 4 + 2], 0.9) << "vertex " << v;
+}
+
+TEST(AutoWeightsHeat, ABoneWithOneChildOwnsNoConnector) {
+  // A root bone along one side of a tube, with its only child starting off
+  // its segment (the Fox's root, through the body, which the artist leaves
+  // unweighted): its segment was placed away from that child on purpose, so
+  // the hierarchy adds no connector and the weights are those without it.
+  Mesh m;
+  add_tube(m, 0, 0, 0.5f, 0, 2, 21, 16);
+  const std::vector<float> heads{0.2f, 0, 0.1f, 0, 0, 1.0f};
+  const std::vector<float> tails{0.2f, 0, 1.9f, 0, 0, 1.9f};
+  const std::vector<int32_t> parents{-1, 0};
+  const int nv = static_cast<int>(m.positions.size() / 3);
+  const Result a = solve(m, heads, tails, 4, &parents), b = solve(m, heads, tails, 4);
+  EXPECT_EQ(a.bones, b.bones);
+  EXPECT_EQ(a.weights, b.weights);
+  EXPECT_EQ(static_cast<int>(a.weights.size()), 4 * nv);
+}
+
 TEST(AutoWeightsHeat, BonePokingOutOfItsLimbIsSeenFromInside) {
   // A limb whose second bone leans out through the skin near the tip (rigs
   // often do: arm or tail bones not quite inside the mesh). A vertex on the

@@ -30,6 +30,11 @@
 //  - all tolerances are relative to the mesh's bounding-box diagonal, so the
 //    result does not depend on scene scale.
 //
+// With the bones' hierarchy (bone_parents), a bone with two or more children
+// also has as sources the connectors from its segment to those of its
+// children's heads that lie off it (the hips to the legs and the spine, the
+// chest to the arms and the neck): the skin between moves with the parent.
+//
 // Every vertex ends with weights summing to one on at most max_influences
 // bones. With the bones' hierarchy (bone_parents), the weight of each bone
 // pruned from a vertex goes to the kept bone whose motion is nearest its own
