@@ -89,19 +89,17 @@ def test_real_characters_no_worse_than_bone_heat():
     # Open-licensed glTF characters with their artists' weights (blend_fixtures/
     # sources): deviation from the artist-weighted mesh over range-of-motion
     # poses (each deform bone turned 35 deg about its X, then Z), same run.
-    for name, parity in (("Fox.glb", False), ("RiggedFigure.gltf", False), ("CesiumMan.glb", True)):
+    for name in ("Fox.glb", "RiggedFigure.gltf", "CesiumMan.glb"):
         info, rows = aw.character_case(os.path.join(aw.SOURCES, name), 0, influences=(4,))
         by = {r[0]: r for r in rows}
         heat, ours = by["bone heat"], by["SkinKit, 4"]
         print("character %s (%d vertices, %d bones): bone heat mean %.5f p99 %.5f, "
               "SkinKit mean %.5f p99 %.5f" % (name, info["vertices"], info["bones"], heat[1],
                                               heat[2], ours[1], ours[2]))
-        if parity:
-            # CesiumMan: both put the same vertices on the same bones (measured
-            # 0.00109 / 0.0372 each, docs/auto_weights.md): equal within 1%.
-            assert ours[1] <= 1.01 * heat[1] and ours[2] <= 1.01 * heat[2], (name, heat, ours)
-        else:
-            assert ours[1] <= heat[1] and ours[2] <= heat[2], (name, heat, ours)
+        # CesiumMan was at parity (within 1%) before the folded leaf's rule and
+        # the joints' connectors (docs/auto_weights.md, items 9 and 10): now
+        # no worse, as the others.
+        assert ours[1] <= heat[1] and ours[2] <= heat[2], (name, heat, ours)
 
 
 def test_groups_hold_exactly_the_quantized_weights():
