@@ -261,6 +261,41 @@ TEST(AutoWeightsHeat, JointsOffAParentsSegmentMoveWithTheParent) {
       EXPECT_GT(with[v * 4 + 1] + with[v * 4 + 2], 0.9) << "vertex " << v;
 }
 
+TEST(AutoWeightsHeat, AGameRigsRootOnTheGroundTakesNoneOfTheLegs) {
+  // A game rig's root on the ground between the feet, with two children:
+  // the pelvis, up between the legs, and a foot IK bone (Unreal's
+  // ik_foot_root; glTF importers make every joint a deform bone), so the root
+  // owns connectors to both. The one to the pelvis runs up the gap between
+  // the legs, outside the mesh, nearer to the inner thighs than their own
+  // bones; but their normals face it, and Blender's normal-weighted distance
+  // (d / (0.5 (cos + 1.001))) puts it far: the legs stay on the legs (the
+  // artist gives the root none).
+  Mesh m;
+  add_tube(m, 0.2f, 0, 0.12f, 0, 1.05f, 21, 16);   // left leg
+  add_tube(m, -0.2f, 0, 0.12f, 0, 1.05f, 21, 16);  // right leg
+  add_tube(m, 0, 0, 0.35f, 0.95f, 2, 21, 24);      // trunk
+  const std::vector<float> heads{0, 0, 0,          // 0 root, on the ground
+                                 0, 0, 1.0f,       // 1 pelvis
+                                 0.2f, 0, 0.95f,   // 2 left thigh
+                                 -0.2f, 0, 0.95f,  // 3 right thigh
+                                 0, 0, 1.15f,      // 4 spine
+                                 0.2f, 0, -0.05f}; // 5 foot IK, under the foot
+  const std::vector<float> tails{0, 0.1f, 0,   0, 0, 1.15f,  0.2f, 0, 0.05f,
+                                 -0.2f, 0, 0.05f,  0, 0, 1.9f,  0.2f, 0.1f, -0.05f};
+  const std::vector<int32_t> parents{-1, 0, 1, 1, 1, 0};
+  const int nv = static_cast<int>(m.positions.size() / 3);
+  const auto w = dense(solve(m, heads, tails, 4, &parents), nv, 6);
+  int legs = 0;
+  for (int v = 0; v < nv; ++v) {
+    const float z = m.positions[3 * v + 2];
+    if (z < 0.3f || z > 0.7f) continue;  // below, the foot IK bone's; above, the hip
+    ++legs;
+    EXPECT_LT(w[v * 6], 0.02) << "vertex " << v;
+    EXPECT_GT(w[v * 6 + 2] + w[v * 6 + 3], 0.95) << "vertex " << v;
+  }
+  EXPECT_GT(legs, 250);
+}
+
 TEST(AutoWeightsHeat, ABoneWithOneChildOwnsNoConnector) {
   // A root bone along one side of a tube, with its only child starting off
   // its segment (the Fox's root, through the body, which the artist leaves
