@@ -42,5 +42,31 @@ def main(argv):
     runpy.run_path(script, run_name="__main__")
 
 
+def _exit_code(code):
+    """sys.exit's argument as a process status (a message: printed, 1)."""
+    if code is None:
+        return 0
+    if isinstance(code, int):
+        return code
+    print(code, file=sys.stderr)
+    return 1
+
+
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    # The status is decided here and the process ends at once (os._exit):
+    # the bpy 4.5 module's own teardown at interpreter exit hangs after a
+    # Rigify rig has been generated (Blender 4.5.18; 5.2 exits), which would
+    # turn a finished test into a timeout. The binary, which ends without
+    # that teardown, has no such hang.
+    import traceback
+    try:
+        main(sys.argv[1:])
+        status = 0
+    except SystemExit as e:
+        status = _exit_code(e.code)
+    except BaseException:  # noqa: B902  (as the interpreter: a traceback, status 1)
+        traceback.print_exc()
+        status = 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
